@@ -1,0 +1,80 @@
+//! The command-line grammar. Names here are contracts (docs/cli.md): add, never rename.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "tether",
+    version,
+    about = "Online planning for a fuel-constrained UAV with a mobile refuelling UGV"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Phase 1: plan the tour and its refuel sites for a scenario.
+    Plan(PlanArgs),
+    /// Solve a TSPLIB EUC_2D instance and print one JSON line.
+    Tsp(TspArgs),
+    /// Benchmarks that print measured figures.
+    Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// Scenario file (TOML, see docs/scenario.md).
+    pub scenario: PathBuf,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Override the scenario's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+#[derive(Debug, Args)]
+pub struct TspArgs {
+    /// TSPLIB file with EDGE_WEIGHT_TYPE EUC_2D.
+    pub file: PathBuf,
+    /// Wall-clock budget in ms; without it the deterministic mission budget is used.
+    #[arg(long)]
+    pub time_ms: Option<u64>,
+    /// Seed of the search's kicks.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub which: BenchKind,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchKind {
+    /// TSP quality and time on every TSPLIB instance with a known optimum.
+    Tsp(BenchTspArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchTspArgs {
+    /// Folder of .tsp files and optimal.txt.
+    #[arg(default_value = "../shared/tsplib")]
+    pub dir: PathBuf,
+    /// Wall-clock budget per instance with n <= 200, ms.
+    #[arg(long, default_value_t = 180)]
+    pub small_ms: u64,
+    /// Wall-clock budget per instance with n > 200, ms.
+    #[arg(long, default_value_t = 900)]
+    pub large_ms: u64,
+    /// Seed of the search's kicks.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Also run the deterministic mission budget on instances with n <= this.
+    #[arg(long, default_value_t = 101)]
+    pub mission_max_n: usize,
+}

@@ -1,0 +1,61 @@
+//! The `tether` command line as a library, so tests can drive it in-process and the binary
+//! stays a two-line `main`.
+//!
+//! Exit codes: 0 success, 1 a result that is not a success (a check that failed), 2 usage or
+//! input errors. Errors name what is wrong; nothing here panics on bad input.
+
+mod bench;
+mod cli;
+mod exit;
+mod plan_cmd;
+mod tsp_cmd;
+
+pub use cli::{Cli, Command};
+pub use exit::{CliError, EXIT_FAILURE, EXIT_OK, EXIT_USAGE};
+
+use clap::Parser;
+use std::ffi::OsString;
+use std::process::ExitCode;
+
+/// Logs go to stderr, filtered by RUST_LOG (default: warnings).
+pub fn init_tracing() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
+/// Parses the arguments, runs the command, and maps the outcome to an exit code.
+pub fn run<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            // clap prints help/version to stdout with exit 0, usage errors to stderr with 2.
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { EXIT_USAGE } else { EXIT_OK });
+        }
+    };
+    let mut out = std::io::stdout().lock();
+    match dispatch(cli, &mut out) {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("tether: {e:#}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+/// Runs one parsed command, writing its output to `out`. Returns the exit code.
+pub fn dispatch(cli: Cli, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
+    match cli.command {
+        Command::Plan(a) => plan_cmd::run(&a, out),
+        Command::Tsp(a) => tsp_cmd::run(&a, out),
+        Command::Bench(b) => bench::run(&b, out),
+    }
+}

@@ -1,0 +1,143 @@
+//! `tether plan SCENARIO [--json]`: Phase 1 for a scenario, as a table or one JSON object.
+
+use crate::cli::PlanArgs;
+use crate::exit::{CliError, EXIT_OK, read_input};
+use planner_core::{Plan, SegmentOptions, plan_mission};
+use std::path::Path;
+use world_sim::Scenario;
+
+/// Reads and validates a scenario file; errors carry file, line and field.
+pub fn load_scenario(path: &Path, seed: Option<u64>) -> Result<Scenario, CliError> {
+    let text = read_input(path, "scenario")?;
+    let mut text_owned = text;
+    if let Some(s) = seed {
+        // The seed also draws random targets, so it must be applied before parsing.
+        text_owned = override_seed(&text_owned, s);
+    }
+    Scenario::from_toml_str(&text_owned, &path.display().to_string())
+        .map_err(|e| CliError::Input(e.to_string()))
+}
+
+/// Replaces (or adds) the top-level `seed = ...` line.
+fn override_seed(text: &str, seed: u64) -> String {
+    let mut out = String::with_capacity(text.len() + 16);
+    out.push_str(&format!("seed = {seed}\n"));
+    let mut in_root = true;
+    for line in text.lines() {
+        let t = line.trim_start();
+        if t.starts_with('[') {
+            in_root = false;
+        }
+        if in_root && t.starts_with("seed") && t[4..].trim_start().starts_with('=') {
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
+}
+
+pub fn run(args: &PlanArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
+    let scenario = load_scenario(&args.scenario, args.seed)?;
+    let options = SegmentOptions {
+        seed: scenario.seed,
+        tsp_kicks: None,
+    };
+    let plan = plan_mission(&scenario.params, options)
+        .map_err(|e| CliError::Input(format!("{}: {e}", args.scenario.display())))?;
+    if args.json {
+        writeln!(out, "{}", plan_json(&plan))?;
+    } else {
+        write_table(&scenario, &plan, out)?;
+    }
+    Ok(EXIT_OK)
+}
+
+/// The `--json` object (docs/cli.md lists its keys).
+pub fn plan_json(plan: &Plan) -> serde_json::Value {
+    serde_json::json!({
+        "tour_length": plan.tour_length,
+        "ugv_length": plan.ugv_length,
+        "uav_range": plan.uav_range,
+        "uav_endurance": plan.uav_endurance,
+        "refuel_stops": plan.refuel_stops(),
+        "order": plan.order,
+        "segments": plan.segments.iter().map(|s| serde_json::json!({
+            "start": [s.start.x, s.start.y],
+            "end": [s.end.x, s.end.y],
+            "targets": s.targets,
+            "length": s.length,
+            "slack": s.slack,
+            "ugv_hop": s.ugv_hop,
+            "ugv_time": s.ugv_time,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+fn write_table(
+    scenario: &Scenario,
+    plan: &Plan,
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "scenario {:?}: {} targets, UAV range U = {:.2} m, endurance {:.2} s",
+        scenario.name,
+        scenario.params.targets.len(),
+        plan.uav_range,
+        plan.uav_endurance
+    )?;
+    writeln!(
+        out,
+        "tour {:.2} m, UGV path {:.2} m, {} segments ({} refuel stops)",
+        plan.tour_length,
+        plan.ugv_length,
+        plan.segments.len(),
+        plan.refuel_stops()
+    )?;
+    writeln!(out)?;
+    writeln!(
+        out,
+        "{:>3}  {:>17}  {:>17}  {:>8}  {:>8}  {:>8}  {:>8}  targets",
+        "k", "start (m)", "end (m)", "U_k (m)", "z_k (m)", "hop (m)", "hop (s)"
+    )?;
+    for (k, s) in plan.segments.iter().enumerate() {
+        let targets = s
+            .targets
+            .iter()
+            .map(|t| t.to_string())
+            .collect::<Vec<_>>()
+            .join(" ");
+        writeln!(
+            out,
+            "{:>3}  {:>17}  {:>17}  {:>8.2}  {:>8.2}  {:>8.2}  {:>8.2}  {}",
+            k + 1,
+            format!("({:.2}, {:.2})", s.start.x, s.start.y),
+            format!("({:.2}, {:.2})", s.end.x, s.end.y),
+            s.length,
+            s.slack,
+            s.ugv_hop,
+            s.ugv_time,
+            if targets.is_empty() {
+                "-".to_string()
+            } else {
+                targets
+            }
+        )?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seed_override_replaces_only_the_root_key() {
+        let t = "name = \"x\"\nseed = 4\n[ugv]\nseed_like = 1\n";
+        let o = override_seed(t, 9);
+        assert!(o.starts_with("seed = 9\n"));
+        assert!(!o.contains("seed = 4"));
+        assert!(o.contains("seed_like = 1"));
+    }
+}

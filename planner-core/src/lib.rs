@@ -1,0 +1,32 @@
+//! planner-core: the planning half of tether, as a pure library.
+//!
+//! It is fed mission parameters (target positions, vehicle limits) and returns plans; it never
+//! reads a clock, a file or a socket, and it never sees the hidden processing costs. Everything
+//! that runs a mission (the world simulator, the agents' processes, the CLI) is built around it.
+//! Budgets are counted in iterations, so the same inputs give the same plan on any machine load;
+//! callers that want a wall-clock budget pass a stop callback ([`tsp::StopRule`]).
+//!
+//! Units: metres, seconds, fuel units, radians.
+
+mod geometry;
+mod params;
+mod path;
+mod plan;
+mod rng;
+mod segment;
+pub mod tsp;
+pub mod tsplib;
+mod ugv_time;
+mod validate;
+
+pub use geometry::{Pose, normalize_angle};
+pub use params::{MissionParams, ParamsError, UavParams, UgvParams};
+pub use path::TourPath;
+pub use plan::{Plan, Segment};
+pub use rng::SplitMix64;
+pub use segment::{PlanError, SegmentOptions, plan_mission, segment_tour};
+pub use ugv_time::{UgvMotion, ugv_motion, ugv_time_to_go};
+pub use validate::{PlanViolation, validate_plan};
+
+/// Re-exported so users of the crate name the same point type.
+pub use nalgebra::{Point2, Vector2};

@@ -1,0 +1,137 @@
+//! The public mission parameters: what a real UAV and UGV know before take-off.
+//!
+//! This is deliberately *not* the scenario file: the hidden processing-cost model lives with
+//! the world simulator, and nothing here can carry it.
+
+use nalgebra::Point2;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// UAV limits. The UAV flies at a constant ground speed and burns
+/// `speed * fuel_per_metre` fuel units per second whenever it is airborne.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UavParams {
+    /// m/s, constant ground speed.
+    pub speed: f64,
+    /// Fuel units in a full tank.
+    pub fuel_capacity: f64,
+    /// Fuel units burned per metre flown (and per `1/speed` seconds of hovering).
+    pub fuel_per_metre: f64,
+    /// s spent landed on the UGV to refill (no burn while landed).
+    pub refuel_time: f64,
+    /// Fuel units never planned into: the planner treats `fuel_capacity - reserve` as the tank.
+    pub reserve: f64,
+}
+
+impl UavParams {
+    /// Fuel units per second while airborne.
+    pub fn burn_rate(&self) -> f64 {
+        self.speed * self.fuel_per_metre
+    }
+
+    /// Usable fuel units of a full tank.
+    pub fn usable_fuel(&self) -> f64 {
+        self.fuel_capacity - self.reserve
+    }
+
+    /// U: metres a full tank flies, reserve excluded.
+    pub fn range_m(&self) -> f64 {
+        self.usable_fuel() / self.fuel_per_metre
+    }
+
+    /// Seconds airborne a full tank lasts, reserve excluded.
+    pub fn endurance_s(&self) -> f64 {
+        self.usable_fuel() / self.burn_rate()
+    }
+}
+
+/// UGV limits: a differential-drive robot that rotates in place and drives forward or in reverse.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UgvParams {
+    /// m/s, maximum linear speed (forward or reverse).
+    pub speed: f64,
+    /// rad/s, maximum angular speed.
+    pub turn_rate: f64,
+    /// rad, initial heading at the depot.
+    pub heading: f64,
+}
+
+/// Everything the planner may know about a mission.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MissionParams {
+    /// m; both vehicles start and end here.
+    pub depot: Point2<f64>,
+    /// m; the targets in the scenario's order (plans refer to them by index).
+    pub targets: Vec<Point2<f64>>,
+    pub uav: UavParams,
+    pub ugv: UgvParams,
+    /// m; the UAV may land on the UGV only when they are this close.
+    pub rendezvous_radius: f64,
+}
+
+/// A parameter set the planner cannot work with. The scenario loader reports these with file
+/// positions first; this is the planner's own guard for callers that build parameters in code.
+#[derive(Debug, Error, PartialEq)]
+pub enum ParamsError {
+    #[error("{field} must be finite and positive, got {value}")]
+    NotPositive { field: &'static str, value: f64 },
+    #[error("{field} must be finite and non-negative, got {value}")]
+    Negative { field: &'static str, value: f64 },
+    #[error("uav.reserve ({reserve}) must be smaller than uav.fuel_capacity ({capacity})")]
+    ReserveTooLarge { reserve: f64, capacity: f64 },
+    #[error("{what} has a non-finite coordinate")]
+    NonFinitePoint { what: String },
+}
+
+impl MissionParams {
+    /// Checks the invariants every planner function assumes.
+    pub fn check(&self) -> Result<(), ParamsError> {
+        let positive = [
+            ("uav.speed", self.uav.speed),
+            ("uav.fuel_capacity", self.uav.fuel_capacity),
+            ("uav.fuel_per_metre", self.uav.fuel_per_metre),
+            ("ugv.speed", self.ugv.speed),
+            ("ugv.turn_rate", self.ugv.turn_rate),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ParamsError::NotPositive { field, value });
+            }
+        }
+        let non_negative = [
+            ("uav.refuel_time", self.uav.refuel_time),
+            ("uav.reserve", self.uav.reserve),
+            ("rendezvous_radius", self.rendezvous_radius),
+        ];
+        for (field, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ParamsError::Negative { field, value });
+            }
+        }
+        if !self.ugv.heading.is_finite() {
+            return Err(ParamsError::NotPositive {
+                field: "ugv.heading",
+                value: self.ugv.heading,
+            });
+        }
+        if self.uav.reserve >= self.uav.fuel_capacity {
+            return Err(ParamsError::ReserveTooLarge {
+                reserve: self.uav.reserve,
+                capacity: self.uav.fuel_capacity,
+            });
+        }
+        if !(self.depot.x.is_finite() && self.depot.y.is_finite()) {
+            return Err(ParamsError::NonFinitePoint {
+                what: "depot".into(),
+            });
+        }
+        for (i, t) in self.targets.iter().enumerate() {
+            if !(t.x.is_finite() && t.y.is_finite()) {
+                return Err(ParamsError::NonFinitePoint {
+                    what: format!("target {i}"),
+                });
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,126 @@
+//! The UGV's time-to-go: the one place that says how long the ground robot needs to reach a
+//! point. The planner's reachability checks, the segmentation and (later) the UGV's controller
+//! all use it, and the controller must never be slower than this says.
+//!
+//! Model: differential drive, rotate in place at `turn_rate` until the body axis points at the
+//! goal (either end may lead: forward or reverse, whichever needs the smaller rotation), then
+//! drive straight at `speed`. Rotation and driving are not overlapped, so the figure is an upper
+//! bound on what a controller that does overlap them would need.
+
+use crate::geometry::{Pose, normalize_angle};
+use crate::params::UgvParams;
+use nalgebra::Point2;
+use std::f64::consts::PI;
+
+/// How the UGV will get to a point: rotate, then drive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UgvMotion {
+    /// rad, signed rotation to apply before driving (within [-pi/2, pi/2]).
+    pub rotation: f64,
+    /// true when the robot drives backwards to the goal.
+    pub reverse: bool,
+    /// m, straight-line distance to drive.
+    pub distance: f64,
+    /// s, rotation time plus driving time.
+    pub time: f64,
+    /// rad, the heading on arrival.
+    pub final_heading: f64,
+}
+
+/// Distances below this (m) need no rotation: the goal is where the robot stands.
+const AT_GOAL_M: f64 = 1e-9;
+
+/// The rotate-then-drive motion from `pose` to `goal`.
+pub fn ugv_motion(ugv: &UgvParams, pose: Pose, goal: Point2<f64>) -> UgvMotion {
+    let delta = goal - pose.position;
+    let distance = delta.norm();
+    if distance <= AT_GOAL_M {
+        return UgvMotion {
+            rotation: 0.0,
+            reverse: false,
+            distance,
+            time: distance / ugv.speed,
+            final_heading: pose.heading,
+        };
+    }
+    let bearing = delta.y.atan2(delta.x);
+    let forward = normalize_angle(bearing - pose.heading);
+    let (rotation, reverse) = if forward.abs() <= PI / 2.0 {
+        (forward, false)
+    } else {
+        (normalize_angle(forward - PI), true)
+    };
+    let final_heading = normalize_angle(pose.heading + rotation);
+    UgvMotion {
+        rotation,
+        reverse,
+        distance,
+        time: rotation.abs() / ugv.turn_rate + distance / ugv.speed,
+        final_heading,
+    }
+}
+
+/// s the UGV needs from `pose` to `goal` (see the module doc for the model).
+pub fn ugv_time_to_go(ugv: &UgvParams, pose: Pose, goal: Point2<f64>) -> f64 {
+    ugv_motion(ugv, pose, goal).time
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const UGV: UgvParams = UgvParams {
+        speed: 1.0,
+        turn_rate: 0.4,
+        heading: 0.0,
+    };
+
+    #[test]
+    fn straight_ahead_needs_no_turn() {
+        let m = ugv_motion(
+            &UGV,
+            Pose::new(Point2::origin(), 0.0),
+            Point2::new(10.0, 0.0),
+        );
+        assert_eq!(m.rotation, 0.0);
+        assert!(!m.reverse);
+        assert!((m.time - 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn goal_behind_is_reached_in_reverse_without_turning() {
+        let m = ugv_motion(
+            &UGV,
+            Pose::new(Point2::origin(), 0.0),
+            Point2::new(-4.0, 0.0),
+        );
+        assert!(m.reverse);
+        assert!(m.rotation.abs() < 1e-12);
+        assert!((m.time - 4.0).abs() < 1e-12);
+        assert!(m.final_heading.abs() < 1e-12);
+    }
+
+    #[test]
+    fn sideways_goal_costs_a_quarter_turn() {
+        let m = ugv_motion(
+            &UGV,
+            Pose::new(Point2::origin(), 0.0),
+            Point2::new(0.0, 3.0),
+        );
+        assert!((m.rotation.abs() - PI / 2.0).abs() < 1e-12);
+        assert!((m.time - (PI / 2.0 / 0.4 + 3.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn rotation_never_exceeds_a_quarter_turn() {
+        for k in 0..64 {
+            let h = k as f64 * 0.1;
+            for j in 0..64 {
+                let a = j as f64 * 0.1;
+                let goal = Point2::new(a.cos(), a.sin());
+                let m = ugv_motion(&UGV, Pose::new(Point2::origin(), h), goal);
+                assert!(m.rotation.abs() <= PI / 2.0 + 1e-12);
+            }
+        }
+    }
+}

@@ -1,0 +1,703 @@
+//! Scenario files: TOML in, a validated [`Scenario`] out, or an error that names the field and
+//! the line it is on.
+//!
+//! Parsing goes through a "raw" mirror of the format whose values carry their byte spans, so a
+//! value that is well-typed but wrong (a negative speed, a target outside the area) is reported
+//! at its own line, like toml's syntax and type errors are.
+
+use crate::rng::{Stream, stream_rng, unit_f64};
+use nalgebra::Point2;
+use planner_core::{MissionParams, UavParams, UgvParams};
+use serde::Deserialize;
+use std::fmt;
+use std::ops::Range;
+use toml::Spanned;
+
+/// The flat rectangle the mission happens in: `[0, width] x [0, height]`, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Area {
+    pub width: f64,
+    pub height: f64,
+}
+
+/// The hidden cost model: fuel units a target takes to process. Only the world draws from it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProcessingModel {
+    /// Uniform in [min, max].
+    Uniform { min: f64, max: f64 },
+    /// Exponential with this mean.
+    Exponential { mean: f64 },
+    /// Exactly these, one per target in the scenario's order.
+    Fixed { values: Vec<f64> },
+}
+
+/// What an abandoned target needs on its next visit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OnAbandon {
+    /// All of its cost again.
+    Restart,
+    /// Only what was left.
+    Resume,
+}
+
+/// The simulation clock.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimParams {
+    /// s per tick.
+    pub dt: f64,
+    /// s; a mission still running then has failed.
+    pub max_time: f64,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    /// Seeds random targets and the hidden processing costs.
+    pub seed: u64,
+    pub area: Area,
+    /// The public part: what the agents may know.
+    pub params: MissionParams,
+    pub processing: ProcessingModel,
+    pub on_abandon: OnAbandon,
+    pub sim: SimParams,
+}
+
+/// A scenario that cannot be used, with where the problem is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioError {
+    /// What the text came from (a file name), for the message.
+    pub origin: String,
+    /// 1-based line and column, when the problem has a place.
+    pub line: Option<(usize, usize)>,
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some((l, c)) => write!(f, "{}:{l}:{c}: {}", self.origin, self.message),
+            None => write!(f, "{}: {}", self.origin, self.message),
+        }
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// Default landing radius, m.
+pub const DEFAULT_RENDEZVOUS_RADIUS: f64 = 0.5;
+/// Default seed when the file gives none.
+pub const DEFAULT_SEED: u64 = 1;
+/// Most random targets a scenario may ask for (a guard against typos like 1e9, not a planner
+/// limit).
+pub const MAX_RANDOM_TARGETS: u64 = 100_000;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    name: Spanned<String>,
+    seed: Option<u64>,
+    depot: Spanned<[f64; 2]>,
+    area: RawArea,
+    uav: RawUav,
+    ugv: RawUgv,
+    targets: Spanned<RawTargets>,
+    processing: Spanned<RawProcessing>,
+    sim: RawSim,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawArea {
+    width: Spanned<f64>,
+    height: Spanned<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawUav {
+    speed: Spanned<f64>,
+    fuel_capacity: Spanned<f64>,
+    fuel_per_metre: Spanned<f64>,
+    refuel_time: Spanned<f64>,
+    reserve: Option<Spanned<f64>>,
+    rendezvous_radius: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawUgv {
+    speed: Spanned<f64>,
+    turn_rate: Spanned<f64>,
+    heading: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTargets {
+    points: Option<Spanned<Vec<Spanned<[f64; 2]>>>>,
+    random: Option<Spanned<u64>>,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum ModelKind {
+    Uniform,
+    Exponential,
+    Fixed,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawProcessing {
+    model: Spanned<ModelKind>,
+    min: Option<Spanned<f64>>,
+    max: Option<Spanned<f64>>,
+    mean: Option<Spanned<f64>>,
+    values: Option<Spanned<Vec<Spanned<f64>>>>,
+    on_abandon: Option<Spanned<OnAbandon>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSim {
+    dt: Spanned<f64>,
+    max_time: Spanned<f64>,
+}
+
+/// Turns byte spans into positions for messages.
+struct Ctx<'a> {
+    origin: &'a str,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, span: Option<Range<usize>>, message: impl Into<String>) -> ScenarioError {
+        let line = span.map(|s| {
+            let before = &self.text[..s.start.min(self.text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            (line, col)
+        });
+        ScenarioError {
+            origin: self.origin.to_string(),
+            line,
+            message: message.into(),
+        }
+    }
+
+    fn finite(&self, field: &str, v: &Spanned<f64>) -> Result<f64, ScenarioError> {
+        let x = *v.get_ref();
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.err(
+                Some(v.span()),
+                format!("{field} must be a finite number, got {x}"),
+            ))
+        }
+    }
+
+    fn positive(&self, field: &str, v: &Spanned<f64>) -> Result<f64, ScenarioError> {
+        let x = self.finite(field, v)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(Some(v.span()), format!("{field} must be positive, got {x}")))
+        }
+    }
+
+    fn non_negative(&self, field: &str, v: &Spanned<f64>) -> Result<f64, ScenarioError> {
+        let x = self.finite(field, v)?;
+        if x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(
+                Some(v.span()),
+                format!("{field} must not be negative, got {x}"),
+            ))
+        }
+    }
+
+    fn point_in(
+        &self,
+        field: &str,
+        v: &Spanned<[f64; 2]>,
+        area: Area,
+    ) -> Result<Point2<f64>, ScenarioError> {
+        let [x, y] = *v.get_ref();
+        if !(x.is_finite() && y.is_finite()) {
+            return Err(self.err(
+                Some(v.span()),
+                format!("{field} must have finite coordinates, got [{x}, {y}]"),
+            ));
+        }
+        if !(0.0..=area.width).contains(&x) || !(0.0..=area.height).contains(&y) {
+            return Err(self.err(
+                Some(v.span()),
+                format!(
+                    "{field} = [{x}, {y}] is outside the area [0, {}] x [0, {}] m",
+                    area.width, area.height
+                ),
+            ));
+        }
+        Ok(Point2::new(x, y))
+    }
+
+    fn unused(
+        &self,
+        model: &str,
+        field: &str,
+        v: Option<Range<usize>>,
+    ) -> Result<(), ScenarioError> {
+        match v {
+            Some(span) => Err(self.err(
+                Some(span),
+                format!("processing.{field} is not used by model \"{model}\"; remove it"),
+            )),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Scenario {
+    /// Parses and validates a scenario. `origin` names the text in messages (its file name).
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let cx = Ctx { origin, text };
+        let raw: Raw =
+            toml::from_str(text).map_err(|e| cx.err(e.span(), e.message().trim().to_string()))?;
+
+        let name = raw.name.get_ref().trim().to_string();
+        if name.is_empty() {
+            return Err(cx.err(Some(raw.name.span()), "name must not be empty"));
+        }
+        let area = Area {
+            width: cx.positive("area.width", &raw.area.width)?,
+            height: cx.positive("area.height", &raw.area.height)?,
+        };
+        let depot = cx.point_in("depot", &raw.depot, area)?;
+
+        let u = &raw.uav;
+        let fuel_capacity = cx.positive("uav.fuel_capacity", &u.fuel_capacity)?;
+        let reserve = match &u.reserve {
+            Some(r) => {
+                let x = cx.non_negative("uav.reserve", r)?;
+                if x >= fuel_capacity {
+                    return Err(cx.err(
+                        Some(r.span()),
+                        format!("uav.reserve ({x}) must be smaller than uav.fuel_capacity ({fuel_capacity})"),
+                    ));
+                }
+                x
+            }
+            None => 0.0,
+        };
+        let uav = UavParams {
+            speed: cx.positive("uav.speed", &u.speed)?,
+            fuel_capacity,
+            fuel_per_metre: cx.positive("uav.fuel_per_metre", &u.fuel_per_metre)?,
+            refuel_time: cx.non_negative("uav.refuel_time", &u.refuel_time)?,
+            reserve,
+        };
+        let rendezvous_radius = match &u.rendezvous_radius {
+            Some(r) => cx.positive("uav.rendezvous_radius", r)?,
+            None => DEFAULT_RENDEZVOUS_RADIUS,
+        };
+        let g = &raw.ugv;
+        let ugv = UgvParams {
+            speed: cx.positive("ugv.speed", &g.speed)?,
+            turn_rate: cx.positive("ugv.turn_rate", &g.turn_rate)?,
+            heading: match &g.heading {
+                Some(h) => cx.finite("ugv.heading", h)?,
+                None => 0.0,
+            },
+        };
+
+        let seed = raw.seed.unwrap_or(DEFAULT_SEED);
+        let targets = read_targets(&cx, &raw.targets, area, seed)?;
+
+        let (processing, on_abandon) = read_processing(&cx, &raw.processing, targets.len())?;
+
+        let dt = cx.positive("sim.dt", &raw.sim.dt)?;
+        let max_time = cx.positive("sim.max_time", &raw.sim.max_time)?;
+        if dt > max_time {
+            return Err(cx.err(
+                Some(raw.sim.dt.span()),
+                format!("sim.dt ({dt} s) is longer than sim.max_time ({max_time} s)"),
+            ));
+        }
+
+        Ok(Scenario {
+            name,
+            seed,
+            area,
+            params: MissionParams {
+                depot,
+                targets,
+                uav,
+                ugv,
+                rendezvous_radius,
+            },
+            processing,
+            on_abandon,
+            sim: SimParams { dt, max_time },
+        })
+    }
+
+    /// The hidden processing cost (fuel units) of every target, drawn from the model with the
+    /// scenario's seed. Only the world may call this.
+    pub fn draw_costs(&self) -> Vec<f64> {
+        let n = self.params.targets.len();
+        let mut rng = stream_rng(self.seed, Stream::Costs);
+        match &self.processing {
+            ProcessingModel::Uniform { min, max } => (0..n)
+                .map(|_| min + (max - min) * unit_f64(&mut rng))
+                .collect(),
+            ProcessingModel::Exponential { mean } => (0..n)
+                .map(|_| -mean * (1.0 - unit_f64(&mut rng)).ln())
+                .collect(),
+            ProcessingModel::Fixed { values } => values.clone(),
+        }
+    }
+}
+
+fn read_targets(
+    cx: &Ctx<'_>,
+    raw: &Spanned<RawTargets>,
+    area: Area,
+    seed: u64,
+) -> Result<Vec<Point2<f64>>, ScenarioError> {
+    let t = raw.get_ref();
+    match (&t.points, &t.random) {
+        (Some(_), Some(r)) => Err(cx.err(
+            Some(r.span()),
+            "targets: give either `points` or `random`, not both",
+        )),
+        (None, None) => Err(cx.err(
+            Some(raw.span()),
+            "targets: give `points = [[x, y], ...]` or `random = N`",
+        )),
+        (Some(points), None) => {
+            if points.get_ref().is_empty() {
+                return Err(cx.err(
+                    Some(points.span()),
+                    "targets.points is empty: a mission needs at least one target",
+                ));
+            }
+            points
+                .get_ref()
+                .iter()
+                .enumerate()
+                .map(|(i, p)| cx.point_in(&format!("targets.points[{i}]"), p, area))
+                .collect()
+        }
+        (None, Some(r)) => {
+            let n = *r.get_ref();
+            if n == 0 || n > MAX_RANDOM_TARGETS {
+                return Err(cx.err(
+                    Some(r.span()),
+                    format!("targets.random must be between 1 and {MAX_RANDOM_TARGETS}, got {n}"),
+                ));
+            }
+            let mut rng = stream_rng(seed, Stream::Targets);
+            Ok((0..n)
+                .map(|_| {
+                    let x = unit_f64(&mut rng) * area.width;
+                    let y = unit_f64(&mut rng) * area.height;
+                    Point2::new(x, y)
+                })
+                .collect())
+        }
+    }
+}
+
+fn read_processing(
+    cx: &Ctx<'_>,
+    raw: &Spanned<RawProcessing>,
+    n_targets: usize,
+) -> Result<(ProcessingModel, OnAbandon), ScenarioError> {
+    let p = raw.get_ref();
+    let span = |v: &Option<Spanned<f64>>| v.as_ref().map(|s| s.span());
+    fn need<'v>(
+        cx: &Ctx<'_>,
+        table: Range<usize>,
+        field: &str,
+        v: &'v Option<Spanned<f64>>,
+        model: &str,
+    ) -> Result<&'v Spanned<f64>, ScenarioError> {
+        v.as_ref().ok_or_else(|| {
+            cx.err(
+                Some(table),
+                format!("processing.{field} is required by model \"{model}\""),
+            )
+        })
+    }
+    let model = match p.model.get_ref() {
+        ModelKind::Uniform => {
+            cx.unused("uniform", "mean", span(&p.mean))?;
+            cx.unused("uniform", "values", p.values.as_ref().map(|v| v.span()))?;
+            let min_v = need(cx, raw.span(), "min", &p.min, "uniform")?;
+            let max_v = need(cx, raw.span(), "max", &p.max, "uniform")?;
+            let min = cx.non_negative("processing.min", min_v)?;
+            let max = cx.non_negative("processing.max", max_v)?;
+            if max < min {
+                return Err(cx.err(
+                    Some(max_v.span()),
+                    format!("processing.max ({max}) is smaller than processing.min ({min})"),
+                ));
+            }
+            ProcessingModel::Uniform { min, max }
+        }
+        ModelKind::Exponential => {
+            cx.unused("exponential", "min", span(&p.min))?;
+            cx.unused("exponential", "max", span(&p.max))?;
+            cx.unused("exponential", "values", p.values.as_ref().map(|v| v.span()))?;
+            let mean = cx.positive(
+                "processing.mean",
+                need(cx, raw.span(), "mean", &p.mean, "exponential")?,
+            )?;
+            ProcessingModel::Exponential { mean }
+        }
+        ModelKind::Fixed => {
+            cx.unused("fixed", "min", span(&p.min))?;
+            cx.unused("fixed", "max", span(&p.max))?;
+            cx.unused("fixed", "mean", span(&p.mean))?;
+            let values = p.values.as_ref().ok_or_else(|| {
+                cx.err(
+                    Some(raw.span()),
+                    "processing.values is required by model \"fixed\"",
+                )
+            })?;
+            if values.get_ref().len() != n_targets {
+                return Err(cx.err(
+                    Some(values.span()),
+                    format!(
+                        "processing.values has {} entries but the scenario has {n_targets} targets: give one per target",
+                        values.get_ref().len()
+                    ),
+                ));
+            }
+            let values = values
+                .get_ref()
+                .iter()
+                .enumerate()
+                .map(|(i, v)| cx.non_negative(&format!("processing.values[{i}]"), v))
+                .collect::<Result<Vec<_>, _>>()?;
+            ProcessingModel::Fixed { values }
+        }
+    };
+    let on_abandon = p
+        .on_abandon
+        .as_ref()
+        .map_or(OnAbandon::Restart, |s| *s.get_ref());
+    Ok((model, on_abandon))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub const EXAMPLE: &str = r#"
+name = "paper"
+seed = 1
+depot = [25.0, 25.0]
+
+[area]
+width = 50.0
+height = 50.0
+
+[uav]
+speed = 2.0
+fuel_capacity = 50.0
+fuel_per_metre = 1.0
+refuel_time = 10.0
+
+[ugv]
+speed = 1.0
+turn_rate = 0.4
+heading = 0.0
+
+[targets]
+points = [[5.0, 40.0], [12.0, 8.0]]
+
+[processing]
+model = "uniform"
+min = 0.0
+max = 12.0
+on_abandon = "restart"
+
+[sim]
+dt = 0.05
+max_time = 3600.0
+"#;
+
+    fn parse(text: &str) -> Result<Scenario, ScenarioError> {
+        Scenario::from_toml_str(text, "s.toml")
+    }
+
+    fn fails(text: &str, line: usize, needle: &str) {
+        let e = parse(text).expect_err("must be rejected");
+        assert_eq!(e.line.map(|l| l.0), Some(line), "{e}");
+        assert!(e.message.contains(needle), "{e}");
+    }
+
+    fn line_of(text: &str, needle: &str) -> usize {
+        text.lines()
+            .position(|l| l.contains(needle))
+            .expect("needle present")
+            + 1
+    }
+
+    #[test]
+    fn the_issue_example_parses() {
+        let s = parse(EXAMPLE).unwrap();
+        assert_eq!(s.name, "paper");
+        assert_eq!(s.params.targets.len(), 2);
+        assert_eq!(s.params.uav.reserve, 0.0);
+        assert_eq!(s.params.rendezvous_radius, DEFAULT_RENDEZVOUS_RADIUS);
+        assert_eq!(s.on_abandon, OnAbandon::Restart);
+        assert_eq!(
+            s.processing,
+            ProcessingModel::Uniform {
+                min: 0.0,
+                max: 12.0
+            }
+        );
+        s.params.check().unwrap();
+    }
+
+    #[test]
+    fn bad_numbers_name_field_and_line() {
+        let t = EXAMPLE.replace("speed = 2.0", "speed = -2.0");
+        fails(
+            &t,
+            line_of(&t, "speed = -2.0"),
+            "uav.speed must be positive",
+        );
+        let t = EXAMPLE.replace("fuel_capacity = 50.0", "fuel_capacity = nan");
+        fails(
+            &t,
+            line_of(&t, "nan"),
+            "uav.fuel_capacity must be a finite number",
+        );
+        let t = EXAMPLE.replace("turn_rate = 0.4", "turn_rate = inf");
+        fails(
+            &t,
+            line_of(&t, "inf"),
+            "ugv.turn_rate must be a finite number",
+        );
+        let t = EXAMPLE.replace("dt = 0.05", "dt = 0.0");
+        fails(&t, line_of(&t, "dt = 0.0"), "sim.dt must be positive");
+    }
+
+    #[test]
+    fn targets_outside_or_missing() {
+        let t = EXAMPLE.replace("[12.0, 8.0]", "[12.0, 80.0]");
+        fails(
+            &t,
+            line_of(&t, "points"),
+            "targets.points[1] = [12, 80] is outside",
+        );
+        let t = EXAMPLE.replace("points = [[5.0, 40.0], [12.0, 8.0]]", "points = []");
+        fails(&t, line_of(&t, "points"), "at least one target");
+        let t = EXAMPLE.replace("points = [[5.0, 40.0], [12.0, 8.0]]", "");
+        let e = parse(&t).unwrap_err();
+        assert!(e.message.contains("`random = N`"), "{e}");
+        let t = EXAMPLE.replace("depot = [25.0, 25.0]", "depot = [-1.0, 25.0]");
+        fails(&t, line_of(&t, "depot"), "depot = [-1, 25] is outside");
+    }
+
+    #[test]
+    fn unknown_keys_and_wrong_types() {
+        let t = EXAMPLE.replace("refuel_time = 10.0", "refuel_time = 10.0\ncolour = \"red\"");
+        fails(&t, line_of(&t, "colour"), "unknown field `colour`");
+        let t = EXAMPLE.replace("speed = 1.0", "speed = \"fast\"");
+        fails(&t, line_of(&t, "\"fast\""), "invalid type");
+        let t = EXAMPLE.replace("model = \"uniform\"", "model = \"gaussian\"");
+        fails(&t, line_of(&t, "gaussian"), "unknown variant");
+        let t = EXAMPLE.replace("[sim]\ndt = 0.05\n", "[sim]\n");
+        let e = parse(&t).unwrap_err();
+        assert!(e.message.contains("missing field `dt`"), "{e}");
+        let e = parse("name = \"x\"\ndepot = [1.0,").unwrap_err();
+        assert!(e.line.is_some(), "{e}");
+    }
+
+    #[test]
+    fn processing_models() {
+        let fixed = EXAMPLE
+            .replace("min = 0.0\nmax = 12.0", "values = [1.0, 2.0]")
+            .replace("\"uniform\"", "\"fixed\"");
+        assert_eq!(parse(&fixed).unwrap().draw_costs(), vec![1.0, 2.0]);
+        let short = fixed.replace("[1.0, 2.0]", "[1.0]");
+        fails(&short, line_of(&short, "values"), "one per target");
+        let neg = fixed.replace("[1.0, 2.0]", "[1.0, -2.0]");
+        fails(
+            &neg,
+            line_of(&neg, "values"),
+            "processing.values[1] must not be negative",
+        );
+        let mixed = EXAMPLE.replace("max = 12.0", "max = 12.0\nmean = 3.0");
+        fails(
+            &mixed,
+            line_of(&mixed, "mean"),
+            "not used by model \"uniform\"",
+        );
+        let inverted = EXAMPLE
+            .replace("max = 12.0", "max = -0.0")
+            .replace("min = 0.0", "min = 5.0");
+        fails(
+            &inverted,
+            line_of(&inverted, "max = -0.0"),
+            "smaller than processing.min",
+        );
+        let exp = EXAMPLE
+            .replace("min = 0.0\nmax = 12.0", "mean = 4.0")
+            .replace("\"uniform\"", "\"exponential\"");
+        let costs = parse(&exp).unwrap().draw_costs();
+        assert!(costs.iter().all(|&c| c >= 0.0 && c.is_finite()));
+        let resume = EXAMPLE.replace("\"restart\"", "\"resume\"");
+        assert_eq!(parse(&resume).unwrap().on_abandon, OnAbandon::Resume);
+    }
+
+    #[test]
+    fn random_targets_are_seeded_and_inside() {
+        let t = EXAMPLE.replace("points = [[5.0, 40.0], [12.0, 8.0]]", "random = 30");
+        let a = parse(&t).unwrap();
+        let b = parse(&t).unwrap();
+        assert_eq!(a.params.targets, b.params.targets);
+        assert_eq!(a.params.targets.len(), 30);
+        assert!(
+            a.params
+                .targets
+                .iter()
+                .all(|p| (0.0..=50.0).contains(&p.x) && (0.0..=50.0).contains(&p.y))
+        );
+        let c = parse(&t.replace("seed = 1", "seed = 2")).unwrap();
+        assert_ne!(a.params.targets, c.params.targets);
+        let both = EXAMPLE.replace("points =", "random = 3\npoints =");
+        fails(&both, line_of(&both, "random"), "not both");
+        let zero = t.replace("random = 30", "random = 0");
+        fails(&zero, line_of(&zero, "random"), "between 1 and");
+    }
+
+    #[test]
+    fn uniform_costs_stay_in_range_and_repeat() {
+        let s =
+            parse(&EXAMPLE.replace("points = [[5.0, 40.0], [12.0, 8.0]]", "random = 50")).unwrap();
+        let c = s.draw_costs();
+        assert_eq!(c, s.draw_costs());
+        assert!(c.iter().all(|&x| (0.0..=12.0).contains(&x)));
+    }
+
+    #[test]
+    fn reserve_and_radius() {
+        let t = EXAMPLE.replace("refuel_time = 10.0", "refuel_time = 10.0\nreserve = 50.0");
+        fails(&t, line_of(&t, "reserve"), "smaller than uav.fuel_capacity");
+        let t = EXAMPLE.replace(
+            "refuel_time = 10.0",
+            "refuel_time = 10.0\nrendezvous_radius = 0.0",
+        );
+        fails(&t, line_of(&t, "rendezvous_radius"), "must be positive");
+    }
+}
