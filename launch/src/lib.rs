@@ -44,6 +44,10 @@ where
     let mut out = std::io::stdout().lock();
     match dispatch(cli, &mut out) {
         Ok(code) => ExitCode::from(code),
+        // The reader went away (`tether plan | head`): nothing left to say to anyone.
+        Err(CliError::Output(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+            ExitCode::from(EXIT_OK)
+        }
         Err(e) => {
             eprintln!("tether: {e:#}");
             ExitCode::from(e.exit_code())
