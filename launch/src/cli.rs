@@ -18,6 +18,10 @@ pub struct Cli {
 pub enum Command {
     /// Phase 1: plan the tour and its refuel sites for a scenario.
     Plan(PlanArgs),
+    /// Fly a mission in-process (world, UAV and UGV in lockstep) and print its summary.
+    Sim(SimArgs),
+    /// Check an event log against the rules of the mission it records.
+    Check(CheckArgs),
     /// Solve a TSPLIB EUC_2D instance and print one JSON line.
     Tsp(TspArgs),
     /// Benchmarks that print measured figures.
@@ -34,6 +38,24 @@ pub struct PlanArgs {
     /// Override the scenario's seed.
     #[arg(long)]
     pub seed: Option<u64>,
+}
+
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// Scenario file (TOML, see docs/scenario.md).
+    pub scenario: PathBuf,
+    /// Override the scenario's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Write the event log (JSON Lines, docs/events.md) to this file.
+    #[arg(long)]
+    pub events: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// Event log (JSON Lines).
+    pub events: PathBuf,
 }
 
 #[derive(Debug, Args)]

@@ -5,9 +5,13 @@
 //! input errors. Errors name what is wrong; nothing here panics on bad input.
 
 mod bench;
+pub mod check;
 mod cli;
+pub mod engine;
+pub mod events_out;
 mod exit;
 mod plan_cmd;
+mod sim_cmd;
 mod tsp_cmd;
 
 pub use cli::{Cli, Command};
@@ -59,6 +63,8 @@ where
 pub fn dispatch(cli: Cli, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     match cli.command {
         Command::Plan(a) => plan_cmd::run(&a, out),
+        Command::Sim(a) => sim_cmd::run(&a, out),
+        Command::Check(a) => check::run(&a, out),
         Command::Tsp(a) => tsp_cmd::run(&a, out),
         Command::Bench(b) => bench::run(&b, out),
     }

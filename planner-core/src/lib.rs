@@ -9,6 +9,7 @@
 //! Units: metres, seconds, fuel units, radians.
 
 mod geometry;
+pub mod online;
 mod params;
 mod path;
 mod plan;
@@ -20,7 +21,7 @@ mod ugv_time;
 mod validate;
 
 pub use geometry::{Pose, normalize_angle};
-pub use params::{MissionParams, ParamsError, UavParams, UgvParams};
+pub use params::{AbandonRule, MissionParams, ParamsError, UavParams, UgvParams};
 pub use path::TourPath;
 pub use plan::{Plan, Segment};
 pub use rng::SplitMix64;

@@ -56,6 +56,26 @@ pub struct UgvParams {
     pub heading: f64,
 }
 
+/// What an abandoned target needs on its next visit. Public knowledge (operators know how their
+/// processing works); what it costs is not.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AbandonRule {
+    /// All of its cost again.
+    Restart,
+    /// Only what was left.
+    Resume,
+}
+
+impl AbandonRule {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AbandonRule::Restart => "restart",
+            AbandonRule::Resume => "resume",
+        }
+    }
+}
+
 /// Everything the planner may know about a mission.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MissionParams {
@@ -67,6 +87,7 @@ pub struct MissionParams {
     pub ugv: UgvParams,
     /// m; the UAV may land on the UGV only when they are this close.
     pub rendezvous_radius: f64,
+    pub on_abandon: AbandonRule,
 }
 
 /// A parameter set the planner cannot work with. The scenario loader reports these with file

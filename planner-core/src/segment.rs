@@ -39,6 +39,18 @@ pub enum PlanError {
         y: f64,
         endurance: f64,
     },
+    #[error(
+        "the UGV needs {quarter_turn:.2} s for a quarter turn and the UAV's endurance is \
+         {endurance:.2} s: online replanning needs the quarter turn plus {ticks} ticks \
+         ({margin:.2} s) within one tank, so that after every refuel some site ahead stays \
+         reachable; raise ugv.turn_rate or uav.fuel_capacity, or lower sim.dt"
+    )]
+    TooSlowToTurn {
+        quarter_turn: f64,
+        endurance: f64,
+        ticks: u32,
+        margin: f64,
+    },
 }
 
 /// How Phase 1 runs.
@@ -289,6 +301,7 @@ mod tests {
                 heading: 0.0,
             },
             rendezvous_radius: 0.5,
+            on_abandon: crate::params::AbandonRule::Restart,
         }
     }
 

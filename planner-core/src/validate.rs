@@ -251,6 +251,7 @@ mod tests {
                 heading: 0.0,
             },
             rendezvous_radius: 0.5,
+            on_abandon: crate::params::AbandonRule::Restart,
         }
     }
 

@@ -1,5 +1,82 @@
-//! uav-agent: the UAV's decision-making as a sans-IO state machine (`UavAgent`, arriving with
-//! the Phase 2 issue) and its thin process shell (with the Zenoh issue). It runs Phase 1 at
-//! start through planner-core; this crate adds no planning of its own.
+//! uav-agent: the UAV's side of a mission as a sans-IO state machine.
+//!
+//! [`UavAgent`] runs Phase 1 once at start, then the online planner (planner-core) every tick:
+//! fed its own observation and the UGV's status messages, it returns the command for the world
+//! (with the planner's events for the log) and, when the refuel site moves, the site update for
+//! the UGV. It adds no planning of its own.
 
-pub use planner_core::{Plan, SegmentOptions, plan_mission};
+use planner_core::online::{OnlinePlanner, PlannerEvent, UavView, UgvReport};
+use planner_core::{Plan, PlanError, SegmentOptions, plan_mission};
+use protocol::{MissionSpec, SiteUpdate, UavCommand, UavObservation, UgvStatus};
+
+/// The UAV's agent.
+#[derive(Debug, Clone)]
+pub struct UavAgent {
+    planner: OnlinePlanner,
+    phase1: Plan,
+}
+
+impl UavAgent {
+    /// Plans Phase 1 for `spec` (seeded by `seed`) and gets ready for tick 0.
+    pub fn new(spec: MissionSpec, dt: f64, seed: u64) -> Result<Self, PlanError> {
+        planner_core::online::check_online(&spec, dt)?;
+        let phase1 = plan_mission(
+            &spec,
+            SegmentOptions {
+                seed,
+                tsp_kicks: None,
+            },
+        )?;
+        Ok(Self {
+            planner: OnlinePlanner::new(spec, phase1.clone(), dt),
+            phase1,
+        })
+    }
+
+    /// The Phase 1 plan it started from.
+    pub fn phase1(&self) -> &Plan {
+        &self.phase1
+    }
+
+    /// A status message from the UGV.
+    pub fn handle_status(&mut self, status: UgvStatus) {
+        self.planner.observe_ugv(UgvReport {
+            tick: status.tick,
+            pose: status.pose,
+        });
+    }
+
+    /// One tick. Fills `command` (its event list is reused, so a tick allocates nothing once it
+    /// has grown) and returns the site update to send to the UGV, if the site moved.
+    pub fn step(&mut self, obs: &UavObservation, command: &mut UavCommand) -> Option<SiteUpdate> {
+        command.events.clear();
+        let view = UavView {
+            tick: obs.tick,
+            position: obs.position,
+            fuel: obs.fuel,
+            landed: obs.landed,
+            refuelled: obs.refuelled,
+            processing_done: obs.processing_done,
+        };
+        let d = self.planner.decide(&view, &mut command.events);
+        command.tick = obs.tick;
+        command.action = d.action;
+        d.new_site.map(|m| SiteUpdate {
+            seq: m.seq,
+            site: m.site,
+        })
+    }
+
+    /// True when the planner has nothing left to do.
+    pub fn finished(&self) -> bool {
+        self.planner.finished()
+    }
+
+    /// Planner events that ended the mission early (an abort), if the last step produced one.
+    pub fn aborted(command: &UavCommand) -> Option<&str> {
+        command.events.iter().find_map(|e| match e {
+            PlannerEvent::Abort { reason } => Some(reason.as_str()),
+            _ => None,
+        })
+    }
+}

@@ -1,12 +1,25 @@
 //! world-sim: the authoritative world of a tether mission.
 //!
-//! It owns what only the world may know: the scenario as written (including the hidden
-//! processing-cost model and the costs drawn from it), and, with the Phase 2 issue, the clock,
-//! the vehicles' physics, fuel, and the judging of a mission. Like planner-core it is sans-IO:
-//! the scenario is parsed from text the caller read, never from a path.
+//! It owns what only the world may know: the scenario as written, the hidden processing costs
+//! drawn from it, the clock, the vehicles' physical state and fuel, and the judging of the
+//! mission. [`World`] is a sans-IO state machine: each tick it hands out observations, takes the
+//! agents' commands, advances physics by one fixed `dt`, and emits log events to an
+//! [`EventSink`]. It never reads a clock, a file or a socket.
+//!
+//! Modules keep the jobs apart: `clock` (tick arithmetic), `physics` (kinematics and fuel),
+//! `targets` (hidden costs and processing progress), `stats` (the summary's counters),
+//! `world` (one tick's order of business).
 
+mod clock;
+mod physics;
 mod rng;
 mod scenario;
+mod stats;
+mod targets;
+mod world;
 
+pub use clock::Clock;
 pub use rng::{Stream, stream_rng, unit_f64};
 pub use scenario::{Area, OnAbandon, ProcessingModel, Scenario, ScenarioError, SimParams};
+pub use stats::{MissionStatus, Summary};
+pub use world::{EventSink, NullSink, VecSink, World};

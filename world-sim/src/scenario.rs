@@ -31,15 +31,8 @@ pub enum ProcessingModel {
     Fixed { values: Vec<f64> },
 }
 
-/// What an abandoned target needs on its next visit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum OnAbandon {
-    /// All of its cost again.
-    Restart,
-    /// Only what was left.
-    Resume,
-}
+/// What an abandoned target needs on its next visit (public: the planner knows it).
+pub use planner_core::AbandonRule as OnAbandon;
 
 /// The simulation clock.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,7 +53,6 @@ pub struct Scenario {
     /// The public part: what the agents may know.
     pub params: MissionParams,
     pub processing: ProcessingModel,
-    pub on_abandon: OnAbandon,
     pub sim: SimParams,
 }
 
@@ -338,9 +330,9 @@ impl Scenario {
                 uav,
                 ugv,
                 rendezvous_radius,
+                on_abandon,
             },
             processing,
-            on_abandon,
             sim: SimParams { dt, max_time },
         })
     }
@@ -556,7 +548,7 @@ max_time = 3600.0
         assert_eq!(s.params.targets.len(), 2);
         assert_eq!(s.params.uav.reserve, 0.0);
         assert_eq!(s.params.rendezvous_radius, DEFAULT_RENDEZVOUS_RADIUS);
-        assert_eq!(s.on_abandon, OnAbandon::Restart);
+        assert_eq!(s.params.on_abandon, OnAbandon::Restart);
         assert_eq!(
             s.processing,
             ProcessingModel::Uniform {
@@ -657,7 +649,7 @@ max_time = 3600.0
         let costs = parse(&exp).unwrap().draw_costs();
         assert!(costs.iter().all(|&c| c >= 0.0 && c.is_finite()));
         let resume = EXAMPLE.replace("\"restart\"", "\"resume\"");
-        assert_eq!(parse(&resume).unwrap().on_abandon, OnAbandon::Resume);
+        assert_eq!(parse(&resume).unwrap().params.on_abandon, OnAbandon::Resume);
     }
 
     #[test]

@@ -1,0 +1,586 @@
+//! `tether check EVENTS.jsonl`: checks an event log against the rules of the mission it
+//! records, from the log alone (docs/events.md is the contract). It shares no state or code with
+//! the planner except the UGV's motion model (`ugv_time_to_go`), which is part of the spec.
+//!
+//! Exit 0 when every rule holds, 1 when something is violated, 2 when the file cannot be read
+//! or is not a log.
+
+use crate::cli::CheckArgs;
+use crate::exit::{CliError, EXIT_FAILURE, EXIT_OK, read_input};
+use nalgebra::Point2;
+use planner_core::{Pose, UgvParams, normalize_angle, ugv_time_to_go};
+use protocol::{Event, LogLine, UavMode};
+use std::collections::BTreeMap;
+
+/// Slack on float comparisons: m, fuel units, s.
+const TOL: f64 = 1e-6;
+
+pub fn run(args: &CheckArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
+    let text = read_input(&args.events, "event log")?;
+    let lines =
+        parse_log(&text).map_err(|e| CliError::Input(format!("{}: {e}", args.events.display())))?;
+    let report = check_log(&lines);
+    report.write(out)?;
+    Ok(if report.ok() { EXIT_OK } else { EXIT_FAILURE })
+}
+
+/// Parses JSON Lines, naming the line of the first bad one.
+pub fn parse_log(text: &str) -> Result<Vec<LogLine>, String> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l).map_err(|e| format!("line {}: not a log line: {e}", i + 1))
+        })
+        .collect()
+}
+
+/// What the checker found.
+#[derive(Debug, Default)]
+pub struct Report {
+    /// Violations by rule, with the first few examples.
+    pub violations: BTreeMap<&'static str, (usize, Vec<String>)>,
+    pub ticks: usize,
+    pub events: usize,
+    pub processed: usize,
+    pub unserviceable: usize,
+    pub status: String,
+}
+
+impl Report {
+    pub fn ok(&self) -> bool {
+        self.violations.is_empty()
+    }
+
+    fn flag(&mut self, rule: &'static str, what: String) {
+        let e = self.violations.entry(rule).or_default();
+        e.0 += 1;
+        if e.1.len() < 5 {
+            e.1.push(what);
+        }
+    }
+
+    pub fn total(&self) -> usize {
+        self.violations.values().map(|v| v.0).sum()
+    }
+
+    fn write(&self, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+        for (rule, (count, examples)) in &self.violations {
+            writeln!(out, "VIOLATION {rule}: {count} time(s)")?;
+            for e in examples {
+                writeln!(out, "  {e}")?;
+            }
+        }
+        if self.ok() {
+            writeln!(
+                out,
+                "check: ok: {} ticks, {} events, mission {}, {} targets processed, {} justly unserviceable",
+                self.ticks, self.events, self.status, self.processed, self.unserviceable
+            )
+        } else {
+            writeln!(
+                out,
+                "check: FAILED: {} violation(s) of {} rule(s)",
+                self.total(),
+                self.violations.len()
+            )
+        }
+    }
+}
+
+/// The mission's public parameters, as `mission_start` records them.
+struct Spec {
+    dt: f64,
+    depot: Point2<f64>,
+    targets: Vec<Point2<f64>>,
+    uav_speed: f64,
+    capacity: f64,
+    fuel_per_metre: f64,
+    reserve: f64,
+    refuel_time: f64,
+    ugv: UgvParams,
+    radius: f64,
+    resume: bool,
+}
+
+impl Spec {
+    fn burn(&self) -> f64 {
+        self.uav_speed * self.fuel_per_metre
+    }
+}
+
+#[derive(Clone, Copy)]
+struct UavState {
+    t: f64,
+    p: Point2<f64>,
+    fuel: f64,
+    mode: UavMode,
+}
+
+/// Everything the checker tracks while reading the log in order.
+struct Walk {
+    spec: Spec,
+    uav: Option<UavState>,
+    ugv: Option<Pose>,
+    prev_uav: Option<UavState>,
+    prev_ugv: Option<Pose>,
+    site: Option<Point2<f64>>,
+    segment: u32,
+    /// Targets of the current segment still to be processed, in order.
+    seg_targets: Vec<usize>,
+    /// Per target: ticks processed in the current attempt, and in all attempts.
+    attempt_ticks: Vec<u64>,
+    total_ticks: Vec<u64>,
+    processing: Option<usize>,
+    done: Vec<bool>,
+    unserviceable: Vec<bool>,
+    landed_at: Option<f64>,
+    refuelled: bool,
+    ended: bool,
+}
+
+/// Checks every rule of docs/events.md on a parsed log.
+pub fn check_log(lines: &[LogLine]) -> Report {
+    let mut r = Report {
+        events: lines.len(),
+        ..Report::default()
+    };
+    let Some(first) = lines.first() else {
+        r.flag("structure", "the log is empty".into());
+        return r;
+    };
+    let Event::MissionStart {
+        dt,
+        depot,
+        targets,
+        uav,
+        ugv,
+        rendezvous_radius,
+        on_abandon,
+        ..
+    } = &first.event
+    else {
+        r.flag("structure", "the first line is not mission_start".into());
+        return r;
+    };
+    let costs = match lines.last().map(|l| &l.event) {
+        Some(Event::MissionEnd { costs, status, .. }) => {
+            r.status = status.clone();
+            costs.clone()
+        }
+        _ => {
+            r.flag("structure", "the last line is not mission_end".into());
+            return r;
+        }
+    };
+    let n = targets.len();
+    if costs.len() != n {
+        r.flag(
+            "structure",
+            format!("mission_end lists {} costs for {n} targets", costs.len()),
+        );
+        return r;
+    }
+    let spec = Spec {
+        dt: *dt,
+        depot: Point2::new(depot[0], depot[1]),
+        targets: targets.iter().map(|t| Point2::new(t[0], t[1])).collect(),
+        uav_speed: uav.speed,
+        capacity: uav.fuel_capacity,
+        fuel_per_metre: uav.fuel_per_metre,
+        reserve: uav.reserve,
+        refuel_time: uav.refuel_time,
+        ugv: UgvParams {
+            speed: ugv.speed,
+            turn_rate: ugv.turn_rate,
+            heading: ugv.heading,
+        },
+        radius: *rendezvous_radius,
+        resume: on_abandon == "resume",
+    };
+    let mut w = Walk {
+        spec,
+        uav: None,
+        ugv: None,
+        prev_uav: None,
+        prev_ugv: None,
+        site: None,
+        segment: 0,
+        seg_targets: Vec::new(),
+        attempt_ticks: vec![0; n],
+        total_ticks: vec![0; n],
+        processing: None,
+        done: vec![false; n],
+        unserviceable: vec![false; n],
+        landed_at: Some(0.0),
+        refuelled: true,
+        ended: false,
+    };
+
+    let mut tick_t: Option<f64> = None;
+    for line in &lines[1..] {
+        if w.ended {
+            r.flag(
+                "structure",
+                format!("t={}: a line after mission_end", line.t),
+            );
+            break;
+        }
+        if let Event::Uav { .. } = line.event {
+            // A new tick: the previous one is complete, check its invariant.
+            if let Some(t) = tick_t {
+                w.invariant(t, &mut r);
+            }
+            tick_t = Some(line.t);
+            r.ticks += 1;
+        }
+        w.event(line, &costs, &mut r);
+    }
+    if let Some(t) = tick_t {
+        w.invariant(t, &mut r);
+    }
+    w.finish(&costs, &mut r);
+    r
+}
+
+impl Walk {
+    fn at_target(&self, t: usize) -> bool {
+        self.uav
+            .is_some_and(|u| (u.p - self.spec.targets[t]).norm() <= TOL)
+    }
+
+    fn event(&mut self, line: &LogLine, costs: &[f64], r: &mut Report) {
+        let t = line.t;
+        let s = &self.spec;
+        match &line.event {
+            Event::MissionStart { .. } => {
+                r.flag("structure", format!("t={t}: a second mission_start"))
+            }
+            Event::Uav { x, y, fuel, mode } => {
+                let now = UavState {
+                    t,
+                    p: Point2::new(*x, *y),
+                    fuel: *fuel,
+                    mode: *mode,
+                };
+                if let Some(prev) = self.uav {
+                    if (t - prev.t - s.dt).abs() > TOL {
+                        r.flag(
+                            "ticks",
+                            format!(
+                                "t={t}: uav state {} s after the previous one, dt is {}",
+                                t - prev.t,
+                                s.dt
+                            ),
+                        );
+                    }
+                    let moved = (now.p - prev.p).norm();
+                    let limit = if prev.mode == UavMode::Landed {
+                        0.0
+                    } else {
+                        s.uav_speed * s.dt
+                    };
+                    if moved > limit + TOL {
+                        r.flag(
+                            "uav_speed",
+                            format!("t={t}: moved {moved:.6} m in a tick, limit {limit:.6} m"),
+                        );
+                    }
+                    if prev.mode == UavMode::Processing && moved > TOL {
+                        r.flag("uav_speed", format!("t={t}: moved while processing"));
+                    }
+                    let expected = if prev.mode == UavMode::Landed {
+                        if self.refuelled && (now.fuel - s.capacity).abs() <= TOL {
+                            s.capacity
+                        } else {
+                            prev.fuel
+                        }
+                    } else {
+                        prev.fuel - s.burn() * s.dt
+                    };
+                    if (now.fuel - expected).abs() > TOL * s.capacity.max(1.0) {
+                        r.flag(
+                            "fuel_burn",
+                            format!(
+                                "t={t}: fuel {} after {}, expected {expected}",
+                                now.fuel, prev.fuel
+                            ),
+                        );
+                    }
+                    if prev.mode == UavMode::Processing {
+                        if let Some(tg) = self.processing {
+                            self.attempt_ticks[tg] += 1;
+                            self.total_ticks[tg] += 1;
+                        }
+                    }
+                }
+                if now.fuel < -TOL || (now.mode != UavMode::Landed && now.fuel <= 0.0) {
+                    r.flag(
+                        "fuel_depletion",
+                        format!("t={t}: fuel {} while {:?}", now.fuel, now.mode),
+                    );
+                }
+                if self.landed_at.is_some() && now.mode != UavMode::Landed {
+                    // Take-off: only with a full tank.
+                    if !self.refuelled {
+                        r.flag("refuel", format!("t={t}: took off before refuel_done"));
+                    }
+                    self.landed_at = None;
+                }
+                self.prev_uav = self.uav;
+                self.uav = Some(now);
+            }
+            Event::Ugv { x, y, heading } => {
+                let now = Pose::new(Point2::new(*x, *y), *heading);
+                if let (Some(prev), Some(u)) = (self.ugv, self.prev_uav) {
+                    let moved = (now.position - prev.position).norm();
+                    let turned = normalize_angle(now.heading - prev.heading).abs();
+                    let still = u.mode == UavMode::Landed;
+                    let (dl, tl) = if still {
+                        (0.0, 0.0)
+                    } else {
+                        (s.ugv.speed * s.dt, s.ugv.turn_rate * s.dt)
+                    };
+                    if moved > dl + TOL || turned > tl + TOL {
+                        r.flag("ugv_speed", format!(
+                            "t={t}: UGV moved {moved:.6} m and turned {turned:.6} rad in a tick (limits {dl:.6} m, {tl:.6} rad)"
+                        ));
+                    }
+                }
+                self.prev_ugv = self.ugv;
+                self.ugv = Some(now);
+            }
+            Event::Plan { segments } => {
+                if let Some(first) = segments.first() {
+                    self.segment = first.segment;
+                    self.seg_targets = first.targets.clone();
+                    self.site = Some(Point2::new(first.end[0], first.end[1]));
+                }
+            }
+            Event::SiteUpdate { segment, x, y, .. } => {
+                self.segment = *segment;
+                self.site = Some(Point2::new(*x, *y));
+            }
+            Event::TargetDeferred {
+                target,
+                from_segment,
+                ..
+            } => {
+                if *from_segment == self.segment {
+                    self.seg_targets.retain(|x| x != target);
+                }
+            }
+            Event::ProcessingStart { target } => {
+                if *target >= costs.len() {
+                    r.flag("structure", format!("t={t}: unknown target {target}"));
+                    return;
+                }
+                if !self.at_target(*target) {
+                    r.flag(
+                        "processing",
+                        format!("t={t}: processing_start of {target} away from it"),
+                    );
+                }
+                if self.uav.is_none_or(|u| u.mode != UavMode::Processing) {
+                    r.flag(
+                        "processing",
+                        format!("t={t}: processing_start of {target} while not processing"),
+                    );
+                }
+                self.processing = Some(*target);
+                self.attempt_ticks[*target] = 0;
+            }
+            Event::ProcessingAbandoned { target } => {
+                if self.processing != Some(*target) {
+                    r.flag(
+                        "processing",
+                        format!("t={t}: abandoned {target}, which was not being processed"),
+                    );
+                }
+                if !s.resume && *target < costs.len() {
+                    self.total_ticks[*target] = 0;
+                }
+                self.processing = None;
+            }
+            Event::ProcessingDone { target, cost } => {
+                let tg = *target;
+                if tg >= costs.len() {
+                    r.flag("structure", format!("t={t}: unknown target {tg}"));
+                    return;
+                }
+                // The tick that finished it is counted here (its uav line comes next).
+                let ticks = if s.resume {
+                    self.total_ticks[tg] + 1
+                } else {
+                    self.attempt_ticks[tg] + 1
+                };
+                let need = (((costs[tg] / (s.burn() * s.dt)) - 1e-9).ceil() as u64).max(1);
+                if ticks != need {
+                    r.flag("processing", format!(
+                        "t={t}: target {tg} done after {ticks} tick(s) of processing, its cost {} needs {need}", costs[tg]
+                    ));
+                }
+                if (cost - costs[tg]).abs() > TOL {
+                    r.flag(
+                        "processing",
+                        format!(
+                            "t={t}: target {tg} reports cost {cost}, mission_end says {}",
+                            costs[tg]
+                        ),
+                    );
+                }
+                if !self.at_target(tg) {
+                    r.flag(
+                        "processing",
+                        format!("t={t}: target {tg} done away from it"),
+                    );
+                }
+                if self.processing != Some(tg) {
+                    r.flag(
+                        "processing",
+                        format!("t={t}: target {tg} done but not being processed"),
+                    );
+                }
+                if self.done[tg] {
+                    r.flag("processing", format!("t={t}: target {tg} done twice"));
+                }
+                self.done[tg] = true;
+                self.processing = None;
+                self.seg_targets.retain(|&x| x != tg);
+            }
+            Event::TargetUnserviceable { target, .. } => {
+                let tg = *target;
+                if tg >= costs.len() {
+                    r.flag("structure", format!("t={t}: unknown target {tg}"));
+                    return;
+                }
+                // What one tank gives a target on the tick grid: the usable fuel less under one
+                // tick of burn (the tick that would reach the reserve is never flown).
+                let tank = s.capacity - s.reserve - s.burn() * s.dt;
+                if s.resume || costs[tg] <= tank - TOL {
+                    r.flag("unserviceable", format!(
+                        "t={t}: target {tg} given up although its cost {} fits what a tank gives ({tank:.4}){}",
+                        costs[tg],
+                        if s.resume { " and on_abandon is resume" } else { "" }
+                    ));
+                }
+                self.unserviceable[tg] = true;
+            }
+            Event::RefuelStart { x, y } => {
+                let (Some(u), Some(g)) = (self.uav, self.ugv) else {
+                    return;
+                };
+                if u.mode != UavMode::Landed {
+                    r.flag(
+                        "refuel",
+                        format!("t={t}: refuel_start while the UAV is not landed"),
+                    );
+                }
+                let gap = (u.p - g.position).norm();
+                if gap > s.radius + TOL {
+                    r.flag(
+                        "refuel",
+                        format!("t={t}: landed {gap:.4} m from the UGV, radius {}", s.radius),
+                    );
+                }
+                if (Point2::new(*x, *y) - u.p).norm() > TOL {
+                    r.flag(
+                        "refuel",
+                        format!(
+                            "t={t}: refuel_start names ({x}, {y}), the UAV is at ({}, {})",
+                            u.p.x, u.p.y
+                        ),
+                    );
+                }
+                self.landed_at = Some(t);
+                self.refuelled = false;
+            }
+            Event::RefuelDone => {
+                match self.landed_at {
+                    Some(l)
+                        if t + TOL >= l + s.refuel_time && t <= l + s.refuel_time + s.dt + TOL => {}
+                    Some(l) => r.flag(
+                        "refuel",
+                        format!(
+                            "t={t}: refuel took {} s, refuel_time is {}",
+                            t - l,
+                            s.refuel_time
+                        ),
+                    ),
+                    None => r.flag("refuel", format!("t={t}: refuel_done while not landed")),
+                }
+                self.refuelled = true;
+            }
+            Event::MissionEnd { .. } => self.ended = true,
+        }
+    }
+
+    /// The paper's invariant for the tick at `t`: the current site is reachable by the UAV
+    /// along its segment and by the UGV within the UAV's endurance.
+    fn invariant(&mut self, t: f64, r: &mut Report) {
+        let (Some(u), Some(g), Some(site)) = (self.uav, self.ugv, self.site) else {
+            return;
+        };
+        if u.mode == UavMode::Landed {
+            return;
+        }
+        let s = &self.spec;
+        let mut path = 0.0;
+        let mut at = u.p;
+        for &tg in &self.seg_targets {
+            path += (s.targets[tg] - at).norm();
+            at = s.targets[tg];
+        }
+        path += (site - at).norm();
+        let reach = (u.fuel - s.reserve) / s.fuel_per_metre;
+        if path > reach + TOL {
+            r.flag("invariant_uav", format!("t={t}: the site is {path:.4} m away along the segment, the fuel reaches {reach:.4} m"));
+        }
+        let endurance = (u.fuel - s.reserve) / s.burn();
+        let ugv_time = ugv_time_to_go(&s.ugv, g, site);
+        if ugv_time > endurance + TOL && (g.position - site).norm() > s.radius {
+            r.flag("invariant_ugv", format!("t={t}: the UGV needs {ugv_time:.4} s to the site, the UAV's endurance is {endurance:.4} s"));
+        }
+    }
+
+    fn finish(&self, costs: &[f64], r: &mut Report) {
+        let s = &self.spec;
+        r.processed = self.done.iter().filter(|&&d| d).count();
+        r.unserviceable = self.unserviceable.iter().filter(|&&d| d).count();
+        for t in 0..costs.len() {
+            if !self.done[t] && !self.unserviceable[t] {
+                r.flag(
+                    "coverage",
+                    format!("target {t} was neither processed nor declared unserviceable"),
+                );
+            }
+        }
+        if let (Some(u), Some(g)) = (self.uav, self.ugv) {
+            if (u.p - s.depot).norm() > s.radius + TOL
+                || (g.position - s.depot).norm() > s.radius + TOL
+            {
+                r.flag("home", format!(
+                    "the mission ends with the UAV at ({:.2}, {:.2}) and the UGV at ({:.2}, {:.2}), not at the depot",
+                    u.p.x, u.p.y, g.position.x, g.position.y
+                ));
+            }
+            if u.mode != UavMode::Landed {
+                r.flag("home", "the UAV is not landed at the end".into());
+            }
+        }
+        let expected = if r.unserviceable > 0 {
+            "partial"
+        } else {
+            "completed"
+        };
+        if r.status != expected {
+            r.flag(
+                "status",
+                format!(
+                    "mission_end says {:?}; the log shows a {expected} mission",
+                    r.status
+                ),
+            );
+        }
+    }
+}

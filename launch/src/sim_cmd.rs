@@ -1,0 +1,55 @@
+//! `tether sim SCENARIO [--seed N] [--events FILE.jsonl]`: one mission in-process.
+
+use crate::cli::SimArgs;
+use crate::engine::run_mission;
+use crate::events_out::JsonlSink;
+use crate::exit::{CliError, EXIT_FAILURE, EXIT_OK};
+use crate::plan_cmd::load_scenario;
+use std::time::Instant;
+use world_sim::{MissionStatus, NullSink, Scenario, Summary};
+
+pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
+    let scenario = load_scenario(&args.scenario, args.seed)?;
+    let start = Instant::now();
+    let summary = match &args.events {
+        Some(path) => {
+            let file = std::fs::File::create(path).map_err(|e| {
+                CliError::Input(format!("cannot create event log {}: {e}", path.display()))
+            })?;
+            let mut sink = JsonlSink::new(file);
+            let s = mission(&scenario, &mut sink, &args.scenario)?;
+            sink.finish().map_err(|e| {
+                CliError::Input(format!("cannot write event log {}: {e}", path.display()))
+            })?;
+            s
+        }
+        None => mission(&scenario, &mut NullSink, &args.scenario)?,
+    };
+    let wall_ms = start.elapsed().as_secs_f64() * 1e3;
+    writeln!(out, "{}", summary_json(&summary, wall_ms))?;
+    Ok(if summary.status == MissionStatus::Completed {
+        EXIT_OK
+    } else {
+        EXIT_FAILURE
+    })
+}
+
+fn mission(
+    scenario: &Scenario,
+    sink: &mut dyn world_sim::EventSink,
+    path: &std::path::Path,
+) -> Result<Summary, CliError> {
+    run_mission(scenario, sink).map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
+}
+
+/// The summary object (docs/cli.md lists every key).
+pub fn summary_json(s: &Summary, wall_ms: f64) -> serde_json::Value {
+    let mut v = serde_json::to_value(s).expect("a summary serializes");
+    let map = v.as_object_mut().expect("an object");
+    map.insert(
+        "wall_ms".into(),
+        serde_json::json!((wall_ms * 1000.0).round() / 1000.0),
+    );
+    map.insert("version".into(), serde_json::json!(protocol::VERSION));
+    v
+}

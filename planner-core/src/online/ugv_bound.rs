@@ -1,0 +1,77 @@
+//! How long the UGV may need, at worst, to reach a new refuel site, given only what the UAV
+//! knows: the UGV's last reported pose and how old that report will be when the UGV acts on the
+//! new site.
+//!
+//! Between the report and the moment the UGV hears of the site (age `a` seconds), it may have
+//! moved up to `r = speed * a` metres anywhere and turned up to `turn_rate * a`. From any such
+//! pose, the rotate-then-drive time (the one `ugv_time_to_go` model) is at most
+//! `rot / turn_rate + (D + r) / speed`, with D the distance from the reported position and
+//! `rot = min(pi/2, rot_reported + turn_rate * a + asin(r / D))`: the axis-rotation is
+//! 1-Lipschitz in the heading and in the bearing, and the bearing to the site from inside the
+//! disk differs by at most asin(r / D). A UGV already within half the rendezvous radius of the
+//! site needs nothing.
+
+use crate::geometry::Pose;
+use crate::params::UgvParams;
+use crate::ugv_time::ugv_motion;
+use nalgebra::Point2;
+use std::f64::consts::FRAC_PI_2;
+
+/// s the UGV needs at worst to reach `site`, starting to act `age` seconds after `reported`.
+pub fn ugv_worst_time(
+    ugv: &UgvParams,
+    reported: Pose,
+    age: f64,
+    site: Point2<f64>,
+    near: f64,
+) -> f64 {
+    let r = ugv.speed * age.max(0.0);
+    let d = (site - reported.position).norm();
+    if d + r <= near {
+        return 0.0;
+    }
+    let bearing_slop = if d > r { (r / d).asin() } else { FRAC_PI_2 };
+    let base = ugv_motion(ugv, reported, site).rotation.abs();
+    let rot = (base + ugv.turn_rate * age.max(0.0) + bearing_slop).min(FRAC_PI_2);
+    rot / ugv.turn_rate + (d + r) / ugv.speed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ugv_time::ugv_time_to_go;
+    use proptest::prelude::*;
+
+    const UGV: UgvParams = UgvParams {
+        speed: 1.0,
+        turn_rate: 0.4,
+        heading: 0.0,
+    };
+
+    #[test]
+    fn fresh_report_equals_time_to_go() {
+        let p = Pose::new(Point2::new(1.0, 2.0), 0.3);
+        let s = Point2::new(7.0, -3.0);
+        assert!((ugv_worst_time(&UGV, p, 0.0, s, 0.0) - ugv_time_to_go(&UGV, p, s)).abs() < 1e-12);
+    }
+
+    proptest! {
+        // Every pose the UGV can reach within `age` needs no more than the bound.
+        #[test]
+        fn bounds_every_consistent_pose(
+            hx in -20.0..20.0f64, hy in -20.0..20.0f64, h in -4.0..4.0f64,
+            sx in -20.0..20.0f64, sy in -20.0..20.0f64,
+            age in 0.0..2.0f64, frac in 0.0..=1.0f64, dir in -4.0..4.0f64, turn in -1.0..=1.0f64,
+        ) {
+            let reported = Pose::new(Point2::new(hx, hy), h);
+            let moved = frac * UGV.speed * age;
+            let actual = Pose::new(
+                reported.position + nalgebra::Vector2::new(dir.cos(), dir.sin()) * moved,
+                h + turn * UGV.turn_rate * age,
+            );
+            let site = Point2::new(sx, sy);
+            let bound = ugv_worst_time(&UGV, reported, age, site, 0.0);
+            prop_assert!(ugv_time_to_go(&UGV, actual, site) <= bound + 1e-9);
+        }
+    }
+}

@@ -1,0 +1,174 @@
+//! The event log: one JSON object per line with `t` (sim seconds) and `kind`
+//! (docs/events.md documents every field). The same schema is what `tether check` reads, so it
+//! must stay readable from the log alone: no field refers to state kept elsewhere.
+
+use serde::{Deserialize, Serialize};
+
+/// One line of the log.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LogLine {
+    /// s since the mission started.
+    pub t: f64,
+    #[serde(flatten)]
+    pub event: Event,
+}
+
+/// The UAV's physical mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UavMode {
+    /// Airborne, flying or hovering.
+    Flying,
+    /// Airborne and processing a target.
+    Processing,
+    /// Landed on the UGV (or the depot at the end), burning nothing.
+    Landed,
+}
+
+/// A segment as logged in `plan` events.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanSegment {
+    /// 1-based segment number.
+    pub segment: u32,
+    pub start: [f64; 2],
+    pub end: [f64; 2],
+    pub targets: Vec<usize>,
+}
+
+/// UAV parameters as logged.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UavSpecLog {
+    pub speed: f64,
+    pub fuel_capacity: f64,
+    pub fuel_per_metre: f64,
+    pub reserve: f64,
+    pub refuel_time: f64,
+}
+
+/// UGV parameters as logged.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UgvSpecLog {
+    pub speed: f64,
+    pub turn_rate: f64,
+    pub heading: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Event {
+    MissionStart {
+        version: String,
+        scenario: String,
+        seed: u64,
+        dt: f64,
+        max_time: f64,
+        depot: [f64; 2],
+        targets: Vec<[f64; 2]>,
+        uav: UavSpecLog,
+        ugv: UgvSpecLog,
+        rendezvous_radius: f64,
+        on_abandon: String,
+    },
+    Plan {
+        segments: Vec<PlanSegment>,
+    },
+    Uav {
+        x: f64,
+        y: f64,
+        fuel: f64,
+        mode: UavMode,
+    },
+    Ugv {
+        x: f64,
+        y: f64,
+        heading: f64,
+    },
+    ProcessingStart {
+        target: usize,
+    },
+    ProcessingDone {
+        target: usize,
+        cost: f64,
+    },
+    ProcessingAbandoned {
+        target: usize,
+    },
+    SiteUpdate {
+        segment: u32,
+        x: f64,
+        y: f64,
+        reason: String,
+    },
+    TargetDeferred {
+        target: usize,
+        from_segment: u32,
+        to_segment: u32,
+    },
+    TargetUnserviceable {
+        target: usize,
+        attempts: u32,
+    },
+    RefuelStart {
+        x: f64,
+        y: f64,
+    },
+    RefuelDone,
+    MissionEnd {
+        status: String,
+        reason: String,
+        costs: Vec<f64>,
+    },
+}
+
+impl Event {
+    /// The `kind` string of this event, as it appears in the log.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Event::MissionStart { .. } => "mission_start",
+            Event::Plan { .. } => "plan",
+            Event::Uav { .. } => "uav",
+            Event::Ugv { .. } => "ugv",
+            Event::ProcessingStart { .. } => "processing_start",
+            Event::ProcessingDone { .. } => "processing_done",
+            Event::ProcessingAbandoned { .. } => "processing_abandoned",
+            Event::SiteUpdate { .. } => "site_update",
+            Event::TargetDeferred { .. } => "target_deferred",
+            Event::TargetUnserviceable { .. } => "target_unserviceable",
+            Event::RefuelStart { .. } => "refuel_start",
+            Event::RefuelDone => "refuel_done",
+            Event::MissionEnd { .. } => "mission_end",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lines_are_flat_objects_with_t_and_kind() {
+        let line = LogLine {
+            t: 1.5,
+            event: Event::Uav {
+                x: 1.0,
+                y: 2.0,
+                fuel: 3.0,
+                mode: UavMode::Processing,
+            },
+        };
+        let s = serde_json::to_string(&line).unwrap();
+        assert_eq!(
+            s,
+            r#"{"t":1.5,"kind":"uav","x":1.0,"y":2.0,"fuel":3.0,"mode":"processing"}"#
+        );
+        let back: LogLine = serde_json::from_str(&s).unwrap();
+        assert_eq!(back, line);
+        let done = serde_json::to_string(&LogLine {
+            t: 0.0,
+            event: Event::RefuelDone,
+        })
+        .unwrap();
+        assert_eq!(done, r#"{"t":0.0,"kind":"refuel_done"}"#);
+        assert_eq!(Event::RefuelDone.kind(), "refuel_done");
+    }
+}

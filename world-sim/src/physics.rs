@@ -1,0 +1,68 @@
+//! Vehicle kinematics and fuel: the limits of the scenario, enforced.
+//!
+//! The UAV moves at most `speed * dt` per tick and snaps onto its waypoint when it is that close
+//! (within `planner_core::online::SNAP_M`), which is what the planner's tick counting assumes.
+//! The UGV's command is one tick of rotate-then-drive; anything beyond the limits is clamped and
+//! counted as a rejected command.
+
+use nalgebra::Point2;
+use planner_core::online::SNAP_M;
+use planner_core::{Pose, UavParams, UgvParams, normalize_angle};
+
+/// Relative slack on the limits that absorbs float rounding in the agents' arithmetic.
+const LIMIT_TOL: f64 = 1e-9;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UavBody {
+    pub position: Point2<f64>,
+    /// fuel units
+    pub fuel: f64,
+    pub landed: bool,
+}
+
+impl UavBody {
+    /// Moves toward `to` by at most one tick of flight. Returns the distance flown (m).
+    pub fn fly_toward(&mut self, uav: &UavParams, to: Point2<f64>, dt: f64) -> f64 {
+        let step = uav.speed * dt;
+        let delta = to - self.position;
+        let dist = delta.norm();
+        if dist <= step + SNAP_M {
+            self.position = to;
+            dist
+        } else {
+            self.position += delta * (step / dist);
+            step
+        }
+    }
+
+    /// Burns one airborne tick. Returns false when the tank is empty: a crash.
+    pub fn burn(&mut self, uav: &UavParams, dt: f64) -> bool {
+        self.fuel -= uav.burn_rate() * dt;
+        self.fuel > 0.0
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UgvBody {
+    pub pose: Pose,
+}
+
+impl UgvBody {
+    /// Applies one tick of (rotation, drive), clamped to the limits. Returns the distance driven
+    /// (m) and whether the command had to be clamped.
+    pub fn apply(&mut self, ugv: &UgvParams, rotate: f64, drive: f64, dt: f64) -> (f64, bool) {
+        let max_turn = ugv.turn_rate * dt;
+        let mut clamped = !(rotate.is_finite() && drive.is_finite());
+        let rotate = if rotate.is_finite() { rotate } else { 0.0 };
+        let drive = if drive.is_finite() { drive } else { 0.0 };
+        let r = rotate.clamp(-max_turn, max_turn);
+        clamped |= (rotate - r).abs() > max_turn * LIMIT_TOL;
+        let max_drive = (ugv.speed * (dt - r.abs() / ugv.turn_rate)).max(0.0);
+        let d = drive.clamp(-max_drive, max_drive);
+        clamped |= (drive - d).abs() > ugv.speed * dt * LIMIT_TOL;
+        let heading = normalize_angle(self.pose.heading + r);
+        let p = Pose::new(self.pose.position, heading);
+        self.pose = Pose::new(p.position + p.forward() * d, heading);
+        (d.abs(), clamped)
+    }
+}

@@ -1,0 +1,80 @@
+//! The mission summary's counters, kept as the world sees events happen.
+
+use serde::Serialize;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissionStatus {
+    /// Every serviceable target processed and both vehicles back at the depot.
+    Completed,
+    /// Back at the depot with targets declared unserviceable.
+    Partial,
+    /// A crash, a timeout, an abort.
+    Failed,
+}
+
+impl MissionStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MissionStatus::Completed => "completed",
+            MissionStatus::Partial => "partial",
+            MissionStatus::Failed => "failed",
+        }
+    }
+}
+
+/// The summary `tether sim` prints (docs/cli.md lists the keys). `wall_ms` and `version` are
+/// added by the caller: the world has no clock.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub status: MissionStatus,
+    pub reason: String,
+    pub targets: usize,
+    pub processed: usize,
+    pub unserviceable: usize,
+    /// m
+    pub uav_distance: f64,
+    /// m
+    pub ugv_distance: f64,
+    /// s
+    pub mission_time: f64,
+    /// Landings on the UGV to refuel (the final landing at the depot not counted).
+    pub rendezvous: u64,
+    /// Refuel-site messages the UAV published.
+    pub site_updates: u64,
+    /// Backtracking episodes: a maximal run of ticks in which the site moves back counts once.
+    pub backtracks: u64,
+    pub deferred: u64,
+    pub abandoned: u64,
+    /// fuel units, the lowest the UAV's tank went.
+    pub min_fuel: f64,
+    pub fuel_depletions: u64,
+    pub ticks: u64,
+    /// Commands the world had to clamp or ignore (an agent asked for the impossible).
+    pub rejected_commands: u64,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct Counters {
+    pub uav_distance: f64,
+    pub ugv_distance: f64,
+    pub rendezvous: u64,
+    pub site_updates: u64,
+    pub backtracks: u64,
+    pub last_backtrack_tick: Option<u64>,
+    pub deferred: u64,
+    pub abandoned: u64,
+    pub min_fuel: f64,
+    pub fuel_depletions: u64,
+    pub rejected_commands: u64,
+}
+
+impl Counters {
+    /// A backtracking site update at `tick`; consecutive ticks form one episode.
+    pub fn backtrack(&mut self, tick: u64) {
+        if self.last_backtrack_tick.is_none_or(|t| t + 1 != tick) {
+            self.backtracks += 1;
+        }
+        self.last_backtrack_tick = Some(tick);
+    }
+}

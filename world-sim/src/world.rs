@@ -1,0 +1,515 @@
+//! One tick of the world, in a fixed order (docs/events.md):
+//!
+//! 1. the UAV's command decides its mode for the tick (a landing happens now, at t_n);
+//! 2. the state lines `uav` and `ugv` for t_n are logged, with the mode held over the tick;
+//! 3. the planner's events handed in with the command are logged, then the world's own events
+//!    at t_n (processing start or abandonment, refuel start, mission end on landing home);
+//! 4. physics integrates to t_(n+1): motion, fuel, processing, refuelling; events that happen
+//!    then (processing done, refuel done, a crash, the time limit) are logged at t_(n+1).
+//!
+//! The same order is used by every engine, so every engine writes the same log.
+
+use crate::clock::Clock;
+use crate::physics::{UavBody, UgvBody};
+use crate::scenario::Scenario;
+use crate::stats::{Counters, MissionStatus, Summary};
+use crate::targets::{TargetBook, TargetState};
+use nalgebra::Point2;
+use planner_core::online::{PlannerEvent, UavAction};
+use planner_core::{MissionParams, Pose};
+use protocol::events::{UavSpecLog, UgvSpecLog};
+use protocol::{
+    Event, MissionSpec, PlanSegment, UavCommand, UavMode, UavObservation, UgvCommand,
+    UgvObservation,
+};
+
+/// m: the UAV processes a target only when it is on it (the world snaps it onto waypoints).
+const ON_TARGET_M: f64 = 1e-6;
+
+/// Where the world's log events go. `t` is in sim seconds.
+pub trait EventSink {
+    /// Whether the per-tick `uav` / `ugv` state lines are wanted (building them costs time).
+    fn wants_states(&self) -> bool;
+    fn emit(&mut self, t: f64, event: Event);
+}
+
+/// Drops everything: the fastest run.
+pub struct NullSink;
+
+impl EventSink for NullSink {
+    fn wants_states(&self) -> bool {
+        false
+    }
+    fn emit(&mut self, _: f64, _: Event) {}
+}
+
+/// Keeps every event in memory (tests, and the checker run in-process).
+#[derive(Default)]
+pub struct VecSink(pub Vec<(f64, Event)>);
+
+impl EventSink for VecSink {
+    fn wants_states(&self) -> bool {
+        true
+    }
+    fn emit(&mut self, t: f64, event: Event) {
+        self.0.push((t, event));
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct MissionEnd {
+    status: MissionStatus,
+    reason: String,
+    /// s
+    time: f64,
+}
+
+/// The world of one mission.
+#[derive(Debug, Clone)]
+pub struct World {
+    name: String,
+    seed: u64,
+    params: MissionParams,
+    max_time: f64,
+    clock: Clock,
+    uav: UavBody,
+    ugv: UgvBody,
+    targets: TargetBook,
+    /// The target processed during the last tick, if any.
+    processing: Option<usize>,
+    /// Finished during the last tick: reported in the next observation.
+    just_done: Option<usize>,
+    /// Ticks of refuelling left while landed; 0 once refuelled.
+    refuel_left: u64,
+    counters: Counters,
+    end: Option<MissionEnd>,
+}
+
+impl World {
+    /// A world for `scenario`, with its hidden costs drawn from the scenario's seed.
+    pub fn new(scenario: &Scenario) -> Self {
+        let params = scenario.params.clone();
+        let capacity = params.uav.fuel_capacity;
+        Self {
+            name: scenario.name.clone(),
+            seed: scenario.seed,
+            targets: TargetBook::new(scenario.draw_costs(), params.on_abandon),
+            uav: UavBody {
+                position: params.depot,
+                fuel: capacity,
+                landed: true,
+            },
+            ugv: UgvBody {
+                pose: Pose::new(params.depot, params.ugv.heading),
+            },
+            clock: Clock::new(scenario.sim.dt),
+            max_time: scenario.sim.max_time,
+            params,
+            processing: None,
+            just_done: None,
+            refuel_left: 0,
+            counters: Counters {
+                min_fuel: capacity,
+                ..Counters::default()
+            },
+            end: None,
+        }
+    }
+
+    /// What the agents may know: the public specification.
+    pub fn spec(&self) -> MissionSpec {
+        self.params.clone()
+    }
+
+    pub fn clock(&self) -> Clock {
+        self.clock
+    }
+
+    /// The hidden costs (for the log's mission_end, and the clairvoyant reference later).
+    pub fn costs(&self) -> &[f64] {
+        self.targets.costs()
+    }
+
+    pub fn ended(&self) -> bool {
+        self.end.is_some()
+    }
+
+    /// Logs `mission_start`. Call once before the first tick.
+    pub fn start(&mut self, version: &str, sink: &mut dyn EventSink) {
+        let p = &self.params;
+        sink.emit(
+            0.0,
+            Event::MissionStart {
+                version: version.to_string(),
+                scenario: self.name.clone(),
+                seed: self.seed,
+                dt: self.clock.dt,
+                max_time: self.max_time,
+                depot: [p.depot.x, p.depot.y],
+                targets: p.targets.iter().map(|t| [t.x, t.y]).collect(),
+                uav: UavSpecLog {
+                    speed: p.uav.speed,
+                    fuel_capacity: p.uav.fuel_capacity,
+                    fuel_per_metre: p.uav.fuel_per_metre,
+                    reserve: p.uav.reserve,
+                    refuel_time: p.uav.refuel_time,
+                },
+                ugv: UgvSpecLog {
+                    speed: p.ugv.speed,
+                    turn_rate: p.ugv.turn_rate,
+                    heading: p.ugv.heading,
+                },
+                rendezvous_radius: p.rendezvous_radius,
+                on_abandon: p.on_abandon.as_str().to_string(),
+            },
+        );
+    }
+
+    pub fn observe_uav(&self) -> UavObservation {
+        UavObservation {
+            tick: self.clock.tick,
+            position: self.uav.position,
+            fuel: self.uav.fuel,
+            landed: self.uav.landed,
+            refuelled: self.uav.landed && self.refuel_left == 0,
+            processing_done: self.just_done,
+        }
+    }
+
+    pub fn observe_ugv(&self) -> UgvObservation {
+        UgvObservation {
+            tick: self.clock.tick,
+            pose: self.ugv.pose,
+            uav_landed: self.uav.landed,
+        }
+    }
+
+    /// Advances one tick with the agents' commands. Returns true once the mission has ended.
+    pub fn step(
+        &mut self,
+        uav_cmd: &UavCommand,
+        ugv_cmd: &UgvCommand,
+        sink: &mut dyn EventSink,
+    ) -> bool {
+        if self.end.is_some() {
+            return true;
+        }
+        let t = self.clock.now();
+        let (uav_limits, ugv_limits) = (self.params.uav, self.params.ugv);
+
+        // 1. The UAV's mode for this tick.
+        let was_landed = self.uav.landed;
+        let mut landing = false;
+        let mut process_target = None;
+        match uav_cmd.action {
+            UavAction::Land => {
+                if !self.uav.landed {
+                    let gap = (self.uav.position - self.ugv.pose.position).norm();
+                    landing = gap <= self.params.rendezvous_radius;
+                }
+            }
+            UavAction::Process { target } => {
+                let valid = target < self.targets.len()
+                    && self.targets.state(target) != TargetState::Done
+                    && (self.uav.position - self.params.targets[target]).norm() <= ON_TARGET_M;
+                if valid {
+                    process_target = Some(target);
+                } else {
+                    self.counters.rejected_commands += 1;
+                }
+            }
+            UavAction::Fly { .. } => {}
+        }
+        let stays_landed = was_landed && matches!(uav_cmd.action, UavAction::Land);
+        let landed_now = stays_landed || landing;
+        let mode = if landed_now {
+            UavMode::Landed
+        } else if process_target.is_some() {
+            UavMode::Processing
+        } else {
+            UavMode::Flying
+        };
+
+        // 2. State lines for t_n.
+        if sink.wants_states() {
+            self.emit_states(t, mode, sink);
+        }
+
+        // 3. Planner events, then the world's events at t_n.
+        for e in &uav_cmd.events {
+            self.log_planner_event(e, sink);
+        }
+        if self.end.is_some() {
+            return true;
+        }
+        if let Some(prev) = self.processing
+            && process_target != Some(prev)
+            && self.targets.state(prev) == TargetState::Processing
+        {
+            self.targets.abandon(prev);
+            self.counters.abandoned += 1;
+            sink.emit(t, Event::ProcessingAbandoned { target: prev });
+        }
+        if let Some(tg) = process_target
+            && self.targets.begin(tg)
+        {
+            sink.emit(t, Event::ProcessingStart { target: tg });
+        }
+        self.processing = process_target;
+        self.just_done = None;
+        if landing {
+            self.uav.landed = true;
+            self.refuel_left = self.clock.ticks_for(self.params.uav.refuel_time);
+            let at = self.uav.position;
+            let home = (at - self.params.depot).norm() <= self.params.rendezvous_radius
+                && (self.ugv.pose.position - self.params.depot).norm()
+                    <= self.params.rendezvous_radius;
+            if home && self.targets.all_accounted() {
+                let status = if self.targets.count(TargetState::Unserviceable) > 0 {
+                    MissionStatus::Partial
+                } else {
+                    MissionStatus::Completed
+                };
+                let reason = match status {
+                    MissionStatus::Completed => {
+                        "every target processed; both vehicles at the depot".to_string()
+                    }
+                    _ => format!(
+                        "{} target(s) declared unserviceable; both vehicles at the depot",
+                        self.targets.count(TargetState::Unserviceable)
+                    ),
+                };
+                self.finish(t, status, reason, sink);
+                return true;
+            }
+            self.counters.rendezvous += 1;
+            sink.emit(t, Event::RefuelStart { x: at.x, y: at.y });
+            if self.refuel_left == 0 {
+                self.uav.fuel = self.params.uav.fuel_capacity;
+                sink.emit(t, Event::RefuelDone);
+            }
+        } else if !landed_now {
+            self.uav.landed = false;
+        }
+
+        // 4. Physics over [t_n, t_(n+1)].
+        let dt = self.clock.dt;
+        if self.uav.landed {
+            // The UGV is held still under the UAV; in the landing tick it could not know yet.
+            if self.refuel_left > 0 {
+                self.refuel_left -= 1;
+                if self.refuel_left == 0 {
+                    self.uav.fuel = self.params.uav.fuel_capacity;
+                    self.clock.tick += 1;
+                    sink.emit(self.clock.now(), Event::RefuelDone);
+                    return self.after_tick(sink);
+                }
+            }
+        } else {
+            if let UavAction::Fly { to } = uav_cmd.action {
+                self.counters.uav_distance += self.uav.fly_toward(&uav_limits, to, dt);
+            }
+            let (driven, clamped) = self
+                .ugv
+                .apply(&ugv_limits, ugv_cmd.rotate, ugv_cmd.drive, dt);
+            self.counters.ugv_distance += driven;
+            self.counters.rejected_commands += clamped as u64;
+            let alive = self.uav.burn(&uav_limits, dt);
+            self.counters.min_fuel = self.counters.min_fuel.min(self.uav.fuel);
+            if let Some(tg) = process_target
+                && self.targets.work(tg, uav_limits.burn_rate() * dt)
+            {
+                self.processing = None;
+                self.just_done = Some(tg);
+                sink.emit(
+                    self.clock.at(self.clock.tick + 1),
+                    Event::ProcessingDone {
+                        target: tg,
+                        cost: self.targets.costs()[tg],
+                    },
+                );
+            }
+            if !alive {
+                self.clock.tick += 1;
+                self.counters.fuel_depletions += 1;
+                let x = self.uav.position;
+                let reason = format!(
+                    "fuel depletion: the UAV ran dry in the air at ({:.2}, {:.2})",
+                    x.x, x.y
+                );
+                let now = self.clock.now();
+                if sink.wants_states() {
+                    self.emit_states(now, UavMode::Flying, sink);
+                }
+                self.finish(now, MissionStatus::Failed, reason, sink);
+                return true;
+            }
+        }
+        self.clock.tick += 1;
+        self.after_tick(sink)
+    }
+
+    /// The time limit, checked at t_(n+1).
+    fn after_tick(&mut self, sink: &mut dyn EventSink) -> bool {
+        let now = self.clock.now();
+        if now > self.max_time + 1e-9 {
+            if sink.wants_states() {
+                let mode = if self.uav.landed {
+                    UavMode::Landed
+                } else {
+                    UavMode::Flying
+                };
+                self.emit_states(now, mode, sink);
+            }
+            let reason = format!(
+                "time limit: still running at sim.max_time = {} s",
+                self.max_time
+            );
+            self.finish(now, MissionStatus::Failed, reason, sink);
+            return true;
+        }
+        false
+    }
+
+    fn emit_states(&self, t: f64, mode: UavMode, sink: &mut dyn EventSink) {
+        sink.emit(
+            t,
+            Event::Uav {
+                x: self.uav.position.x,
+                y: self.uav.position.y,
+                fuel: self.uav.fuel,
+                mode,
+            },
+        );
+        sink.emit(
+            t,
+            Event::Ugv {
+                x: self.ugv.pose.position.x,
+                y: self.ugv.pose.position.y,
+                heading: self.ugv.pose.heading,
+            },
+        );
+    }
+
+    fn log_planner_event(&mut self, e: &PlannerEvent, sink: &mut dyn EventSink) {
+        let t = self.clock.now();
+        match e {
+            PlannerEvent::Plan { segments } => sink.emit(
+                t,
+                Event::Plan {
+                    segments: segments
+                        .iter()
+                        .map(|s| PlanSegment {
+                            segment: s.segment,
+                            start: xy(s.start),
+                            end: xy(s.end),
+                            targets: s.targets.clone(),
+                        })
+                        .collect(),
+                },
+            ),
+            PlannerEvent::SiteUpdate {
+                segment,
+                site,
+                reason,
+            } => {
+                self.counters.site_updates += 1;
+                if *reason == planner_core::online::SiteReason::Backtrack {
+                    self.counters.backtrack(self.clock.tick);
+                }
+                sink.emit(
+                    t,
+                    Event::SiteUpdate {
+                        segment: *segment,
+                        x: site.x,
+                        y: site.y,
+                        reason: reason.as_str().to_string(),
+                    },
+                );
+            }
+            PlannerEvent::TargetDeferred {
+                target,
+                from_segment,
+                to_segment,
+            } => {
+                self.counters.deferred += 1;
+                sink.emit(
+                    t,
+                    Event::TargetDeferred {
+                        target: *target,
+                        from_segment: *from_segment,
+                        to_segment: *to_segment,
+                    },
+                );
+            }
+            PlannerEvent::TargetUnserviceable { target, attempts } => {
+                if *target < self.targets.len() {
+                    self.targets.declare_unserviceable(*target);
+                }
+                sink.emit(
+                    t,
+                    Event::TargetUnserviceable {
+                        target: *target,
+                        attempts: *attempts,
+                    },
+                );
+            }
+            PlannerEvent::Abort { reason } => {
+                let reason = format!("the UAV aborted: {reason}");
+                self.finish(t, MissionStatus::Failed, reason, sink);
+            }
+        }
+    }
+
+    fn finish(&mut self, t: f64, status: MissionStatus, reason: String, sink: &mut dyn EventSink) {
+        sink.emit(
+            t,
+            Event::MissionEnd {
+                status: status.as_str().to_string(),
+                reason: reason.clone(),
+                costs: self.targets.costs().to_vec(),
+            },
+        );
+        self.end = Some(MissionEnd {
+            status,
+            reason,
+            time: t,
+        });
+    }
+
+    /// The summary so far (final once the mission has ended).
+    pub fn summary(&self) -> Summary {
+        let (status, reason, time) = match &self.end {
+            Some(e) => (e.status, e.reason.clone(), e.time),
+            None => (
+                MissionStatus::Failed,
+                "not finished".to_string(),
+                self.clock.now(),
+            ),
+        };
+        let c = &self.counters;
+        Summary {
+            status,
+            reason,
+            targets: self.targets.len(),
+            processed: self.targets.count(TargetState::Done),
+            unserviceable: self.targets.count(TargetState::Unserviceable),
+            uav_distance: c.uav_distance,
+            ugv_distance: c.ugv_distance,
+            mission_time: time,
+            rendezvous: c.rendezvous,
+            site_updates: c.site_updates,
+            backtracks: c.backtracks,
+            deferred: c.deferred,
+            abandoned: c.abandoned,
+            min_fuel: c.min_fuel,
+            fuel_depletions: c.fuel_depletions,
+            ticks: self.clock.tick,
+            rejected_commands: c.rejected_commands,
+        }
+    }
+}
+
+fn xy(p: Point2<f64>) -> [f64; 2] {
+    [p.x, p.y]
+}
