@@ -8,6 +8,7 @@ use std::path::Path;
 pub fn run(args: &BenchArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     match &args.which {
         BenchKind::Tsp(a) => bench_tsp(a, out),
+        BenchKind::Online(a) => crate::bench_online::run(a, out),
     }
 }
 

@@ -80,6 +80,18 @@ pub struct BenchArgs {
 pub enum BenchKind {
     /// TSP quality and time on every TSPLIB instance with a known optimum.
     Tsp(BenchTspArgs),
+    /// Online planner decision cost per tick and in-process engine speed.
+    Online(BenchOnlineArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchOnlineArgs {
+    /// The paper-sized scenario to measure (a built-in 100-target one is measured too).
+    #[arg(long, default_value = "scenarios/paper.toml")]
+    pub scenario: PathBuf,
+    /// Seconds of measurement per figure.
+    #[arg(long, default_value_t = 2.0)]
+    pub seconds: f64,
 }
 
 #[derive(Debug, Args)]

@@ -5,6 +5,7 @@
 //! input errors. Errors name what is wrong; nothing here panics on bad input.
 
 mod bench;
+mod bench_online;
 pub mod check;
 mod cli;
 pub mod engine;

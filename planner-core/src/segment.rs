@@ -191,9 +191,16 @@ fn cut(params: &MissionParams, path: &TourPath) -> Result<Plan, PlanError> {
         let mut best: Option<Label> = None;
         for i in window_start..j {
             let Some(li) = labels[i] else { continue };
+            if best.is_some_and(|b| li.segments + 1 > b.segments) {
+                continue; // cannot beat a label with fewer segments
+            }
             let ci = cands[i];
             if ci.arc >= cj.arc && ci.first_vertex >= cj.first_vertex {
                 continue; // same place: a zero-length segment helps nothing
+            }
+            // Driving alone, without turning, already takes too long: skip the trigonometry.
+            if (cj.point - ci.point).norm() > params.ugv.speed * time_limit {
+                continue;
             }
             let m = ugv_motion(&params.ugv, Pose::new(ci.point, li.heading), cj.point);
             if m.time > time_limit {

@@ -80,6 +80,7 @@ fn case() -> impl Strategy<Value = Case> {
                         heading,
                     },
                     rendezvous_radius: 0.5,
+                    on_abandon: planner_core::AbandonRule::Restart,
                 };
                 Some(Case { params, seed })
             },

@@ -87,7 +87,8 @@ mod tests {
         let m = model();
         // 50 units at 0.1 per tick: 499 ticks keep more than 0 (the 500th would reach 0).
         assert_eq!(m.airborne(50.0), 499);
-        assert_eq!(m.airborne(0.05), -1);
+        assert_eq!(m.airborne(0.05), 0, "half a tick of fuel flies no tick");
+        assert_eq!(m.airborne(0.0), -1, "at the margin already");
         assert!(50.0 - m.airborne(50.0) as f64 * m.burn > 0.0);
     }
 }

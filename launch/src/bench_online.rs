@@ -1,0 +1,141 @@
+//! `tether bench online`: the online planner's decision cost per tick, and the in-process
+//! engine's speed, on the paper scenario and on a 100-target one. Prints measured figures only.
+
+use crate::cli::BenchOnlineArgs;
+use crate::engine::Lockstep;
+use crate::exit::CliError;
+use crate::plan_cmd::load_scenario;
+use std::time::Instant;
+use world_sim::{NullSink, Scenario};
+
+/// The 100-target benchmark mission: one big tank (500 units over a 50 x 50 m area), so single
+/// segments hold up to all 100 targets and every decision scans a long segment; costs up to 40
+/// units per target so the site backtracks often.
+pub const HUNDRED: &str = r#"
+name = "bench-100"
+seed = 3
+depot = [25.0, 25.0]
+[area]
+width = 50.0
+height = 50.0
+[uav]
+speed = 2.0
+fuel_capacity = 500.0
+fuel_per_metre = 1.0
+refuel_time = 10.0
+[ugv]
+speed = 1.0
+turn_rate = 0.4
+[targets]
+random = 100
+[processing]
+model = "uniform"
+min = 0.0
+max = 40.0
+[sim]
+dt = 0.05
+max_time = 100000.0
+"#;
+
+pub fn run(args: &BenchOnlineArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
+    let paper = load_scenario(&args.scenario, None)?;
+    let hundred =
+        Scenario::from_toml_str(HUNDRED, "bench-100").expect("the built-in scenario is valid");
+    writeln!(
+        out,
+        "online planner and in-process engine, release build, {} s per figure",
+        args.seconds
+    )?;
+    writeln!(out)?;
+    writeln!(
+        out,
+        "decision cost per tick (UAV agent step, planner included):"
+    )?;
+    writeln!(
+        out,
+        "{:<12} {:>9} {:>8} {:>8} {:>8} {:>8} {:>10}",
+        "scenario", "ticks", "p50 ns", "p99 ns", "p99.9", "max ns", "segment"
+    )?;
+    for (name, s) in [("paper", &paper), ("100 targets", &hundred)] {
+        decision_costs(name, s, args.seconds, out)?;
+    }
+    writeln!(out)?;
+    writeln!(
+        out,
+        "engine speed, no event log (Phase 1 included in missions/s, not in ticks/s):"
+    )?;
+    writeln!(
+        out,
+        "{:<12} {:>8} {:>12} {:>12} {:>10}",
+        "scenario", "missions", "ticks/s", "missions/s", "phase1 ms"
+    )?;
+    for (name, s) in [("paper", &paper), ("100 targets", &hundred)] {
+        engine_speed(name, s, args.seconds, out)?;
+    }
+    Ok(crate::exit::EXIT_OK)
+}
+
+fn decision_costs(
+    name: &str,
+    s: &Scenario,
+    seconds: f64,
+    out: &mut dyn std::io::Write,
+) -> Result<(), CliError> {
+    let mut samples: Vec<u32> = Vec::new();
+    let start = Instant::now();
+    let mut seed = s.seed;
+    let mut largest = 0;
+    while start.elapsed().as_secs_f64() < seconds {
+        let mut sc = s.clone();
+        sc.seed = seed;
+        seed += 1;
+        let mut m = Lockstep::new(&sc, &mut NullSink)
+            .map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+        largest = largest.max(m.largest_segment());
+        while !m.tick(&mut NullSink, Some(&mut samples)) {}
+    }
+    samples.sort_unstable();
+    let q = |p: f64| samples[((samples.len() - 1) as f64 * p) as usize];
+    writeln!(
+        out,
+        "{name:<12} {:>9} {:>8} {:>8} {:>8} {:>8} {:>10}",
+        samples.len(),
+        q(0.5),
+        q(0.99),
+        q(0.999),
+        samples.last().copied().unwrap_or(0),
+        format!("{largest} tgts")
+    )?;
+    Ok(())
+}
+
+fn engine_speed(
+    name: &str,
+    s: &Scenario,
+    seconds: f64,
+    out: &mut dyn std::io::Write,
+) -> Result<(), CliError> {
+    let (mut missions, mut ticks) = (0u64, 0u64);
+    let (mut tick_time, mut phase1_time) = (0.0f64, 0.0f64);
+    let start = Instant::now();
+    while start.elapsed().as_secs_f64() < seconds {
+        let t0 = Instant::now();
+        let mut m =
+            Lockstep::new(s, &mut NullSink).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+        let t1 = Instant::now();
+        while !m.tick(&mut NullSink, None) {}
+        let t2 = Instant::now();
+        phase1_time += (t1 - t0).as_secs_f64();
+        tick_time += (t2 - t1).as_secs_f64();
+        ticks += m.summary().ticks;
+        missions += 1;
+    }
+    writeln!(
+        out,
+        "{name:<12} {missions:>8} {:>12.3e} {:>12.1} {:>10.3}",
+        ticks as f64 / tick_time,
+        missions as f64 / (tick_time + phase1_time),
+        phase1_time * 1e3 / missions as f64
+    )?;
+    Ok(())
+}
