@@ -10,21 +10,9 @@ use planner_core::Pose;
 use planner_core::online::{PlannerEvent, UavAction};
 use serde::{Deserialize, Serialize};
 
-/// World -> UAV: what the UAV's own sensors say at t_n.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct UavObservation {
-    pub tick: u64,
-    /// m
-    pub position: Point2<f64>,
-    /// fuel units
-    pub fuel: f64,
-    /// Landed on the UGV (refuelling, or refuelled and not yet off).
-    pub landed: bool,
-    /// Landed and the tank is full again.
-    pub refuelled: bool,
-    /// The target whose processing finished during the last tick.
-    pub processing_done: Option<usize>,
-}
+/// World -> UAV: what the UAV's own sensors say at t_n. The planner's own input type, so the
+/// message and what the planner sees cannot drift apart.
+pub use planner_core::online::UavView as UavObservation;
 
 /// World -> UGV: its own pose at t_n, and whether the UAV sits on it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

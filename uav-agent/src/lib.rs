@@ -5,7 +5,7 @@
 //! (with the planner's events for the log) and, when the refuel site moves, the site update for
 //! the UGV. It adds no planning of its own.
 
-use planner_core::online::{OnlinePlanner, PlannerEvent, UavView, UgvReport};
+use planner_core::online::{OnlinePlanner, PlannerEvent, UgvReport};
 use planner_core::{Plan, PlanError, SegmentOptions, plan_mission};
 use protocol::{MissionSpec, SiteUpdate, UavCommand, UavObservation, UgvStatus};
 
@@ -50,15 +50,7 @@ impl UavAgent {
     /// has grown) and returns the site update to send to the UGV, if the site moved.
     pub fn step(&mut self, obs: &UavObservation, command: &mut UavCommand) -> Option<SiteUpdate> {
         command.events.clear();
-        let view = UavView {
-            tick: obs.tick,
-            position: obs.position,
-            fuel: obs.fuel,
-            landed: obs.landed,
-            refuelled: obs.refuelled,
-            processing_done: obs.processing_done,
-        };
-        let d = self.planner.decide(&view, &mut command.events);
+        let d = self.planner.decide(obs, &mut command.events);
         command.tick = obs.tick;
         command.action = d.action;
         d.new_site.map(|m| SiteUpdate {

@@ -126,8 +126,9 @@ pub enum PlannerEvent {
     Abort { reason: String },
 }
 
-/// What the UAV knows about itself at a tick.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What the UAV knows about itself at a tick (what the world's observation carries: protocol
+/// re-exports it as `UavObservation`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct UavView {
     pub tick: u64,
     /// m
@@ -337,14 +338,7 @@ impl OnlinePlanner {
 
     /// Flight ticks from `x` to the site along the current segment.
     fn path_ticks(&self, x: Point2<f64>) -> i64 {
-        if self.after == 0 {
-            return self.ticks.flight((self.site - x).norm());
-        }
-        self.ticks.flight((self.target_pos(0) - x).norm())
-            + self.prefix[self.after]
-            + self
-                .ticks
-                .flight((self.site - self.target_pos(self.after - 1)).norm())
+        self.path_ticks_to(x, self.site)
     }
 
     /// Worst-case ticks until the UGV is at `site`, if it hears of it at tick `act_tick`.
@@ -417,13 +411,7 @@ impl OnlinePlanner {
                 from
             };
             if self.ugv_ticks(point, view.tick + 1) <= budget {
-                for i in a..self.after {
-                    events.push(PlannerEvent::TargetDeferred {
-                        target: self.remaining[i],
-                        from_segment: self.segment,
-                        to_segment: self.segment + 1,
-                    });
-                }
+                self.defer(a..self.after, events);
                 self.after = a;
                 self.prefix.truncate(a + 1);
                 *new_site = Some(self.move_site(point, SiteReason::Backtrack, events));
@@ -432,13 +420,7 @@ impl OnlinePlanner {
             }
         }
         // Case 4: abandon; the segment's targets go to the front of the next one.
-        for i in 0..self.after {
-            events.push(PlannerEvent::TargetDeferred {
-                target: self.remaining[i],
-                from_segment: self.segment,
-                to_segment: self.segment + 1,
-            });
-        }
+        self.defer(0..self.after, events);
         self.abandoned[target] += 1;
         if self.dedicated {
             self.dedicated_failures[target] += 1;
@@ -450,6 +432,17 @@ impl OnlinePlanner {
             UavAction::Land
         } else {
             UavAction::Fly { to: self.site }
+        }
+    }
+
+    /// Logs the move of remaining[range] from the current segment to the front of the next.
+    fn defer(&self, range: std::ops::Range<usize>, events: &mut Vec<PlannerEvent>) {
+        for i in range {
+            events.push(PlannerEvent::TargetDeferred {
+                target: self.remaining[i],
+                from_segment: self.segment,
+                to_segment: self.segment + 1,
+            });
         }
     }
 
@@ -523,13 +516,7 @@ impl OnlinePlanner {
         if !fits(self, site) {
             match self.furthest_feasible(x, site, &fits) {
                 Some((a, p)) => {
-                    for i in a..after {
-                        events.push(PlannerEvent::TargetDeferred {
-                            target: self.remaining[i],
-                            from_segment: self.segment,
-                            to_segment: self.segment + 1,
-                        });
-                    }
+                    self.defer(a..after, events);
                     after = a;
                     site = p;
                     reason = SiteReason::Case5;
