@@ -6,35 +6,12 @@ use planner_core::{Plan, SegmentOptions, plan_mission};
 use std::path::Path;
 use world_sim::Scenario;
 
-/// Reads and validates a scenario file; errors carry file, line and field.
+/// Reads and validates a scenario file, `seed` replacing the file's; errors carry file, line
+/// and field.
 pub fn load_scenario(path: &Path, seed: Option<u64>) -> Result<Scenario, CliError> {
     let text = read_input(path, "scenario")?;
-    let mut text_owned = text;
-    if let Some(s) = seed {
-        // The seed also draws random targets, so it must be applied before parsing.
-        text_owned = override_seed(&text_owned, s);
-    }
-    Scenario::from_toml_str(&text_owned, &path.display().to_string())
+    Scenario::from_toml_str_seeded(&text, &path.display().to_string(), seed)
         .map_err(|e| CliError::Input(e.to_string()))
-}
-
-/// Replaces (or adds) the top-level `seed = ...` line.
-fn override_seed(text: &str, seed: u64) -> String {
-    let mut out = String::with_capacity(text.len() + 16);
-    out.push_str(&format!("seed = {seed}\n"));
-    let mut in_root = true;
-    for line in text.lines() {
-        let t = line.trim_start();
-        if t.starts_with('[') {
-            in_root = false;
-        }
-        if in_root && t.starts_with("seed") && t[4..].trim_start().starts_with('=') {
-            continue;
-        }
-        out.push_str(line);
-        out.push('\n');
-    }
-    out
 }
 
 pub fn run(args: &PlanArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
@@ -126,18 +103,4 @@ fn write_table(
         )?;
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn seed_override_replaces_only_the_root_key() {
-        let t = "name = \"x\"\nseed = 4\n[ugv]\nseed_like = 1\n";
-        let o = override_seed(t, 9);
-        assert!(o.starts_with("seed = 9\n"));
-        assert!(!o.contains("seed = 4"));
-        assert!(o.contains("seed_like = 1"));
-    }
 }

@@ -1,6 +1,6 @@
 //! Property test over random missions: 1-100 targets, fuel capacity 50-500, UGV/UAV speed ratio
 //! 0.2-1.0, processing costs from 0 up to a large share of the tank, restart and resume, several
-//! tick lengths. Every mission's log passes `tether check`'s rules and no mission runs dry.
+//! tick lengths, with and without a fuel reserve. Every mission's log passes `tether check`'s rules and no mission runs dry.
 
 use launch::check::check_log;
 use launch::engine::run_mission;
@@ -26,6 +26,7 @@ fn scenario() -> impl Strategy<Value = Case> {
             0.0..0.7f64,
             prop::bool::ANY,
             prop::sample::select(vec![0.05, 0.1, 0.25]),
+            prop_oneof![Just(0.0), 0.0..0.2f64],
         ),
         prop::collection::vec((0.0..1.0f64, 0.0..1.0f64, 0.0..1.0f64), 100),
     )
@@ -33,7 +34,7 @@ fn scenario() -> impl Strategy<Value = Case> {
             |(
                 (n, side, seed),
                 (capacity, speed, ratio, turn, heading),
-                (share, resume, dt),
+                (share, resume, dt, reserve),
                 raw,
             )| {
                 let targets: Vec<Point2<f64>> = raw[..n]
@@ -60,7 +61,7 @@ fn scenario() -> impl Strategy<Value = Case> {
                             fuel_capacity: capacity,
                             fuel_per_metre: 1.0,
                             refuel_time: 5.0,
-                            reserve: 0.0,
+                            reserve: reserve * capacity,
                         },
                         ugv: UgvParams {
                             speed: ratio * speed,

@@ -256,6 +256,16 @@ impl Ctx<'_> {
 impl Scenario {
     /// Parses and validates a scenario. `origin` names the text in messages (its file name).
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        Self::from_toml_str_seeded(text, origin, None)
+    }
+
+    /// As [`Scenario::from_toml_str`], with the file's `seed` replaced by `seed` when given. The
+    /// seed draws random targets, so it must be known while parsing.
+    pub fn from_toml_str_seeded(
+        text: &str,
+        origin: &str,
+        seed: Option<u64>,
+    ) -> Result<Scenario, ScenarioError> {
         let cx = Ctx { origin, text };
         let raw: Raw =
             toml::from_str(text).map_err(|e| cx.err(e.span(), e.message().trim().to_string()))?;
@@ -306,7 +316,7 @@ impl Scenario {
             },
         };
 
-        let seed = raw.seed.unwrap_or(DEFAULT_SEED);
+        let seed = seed.or(raw.seed).unwrap_or(DEFAULT_SEED);
         let targets = read_targets(&cx, &raw.targets, area, seed)?;
 
         let (processing, on_abandon) = read_processing(&cx, &raw.processing, targets.len())?;
@@ -671,6 +681,17 @@ max_time = 3600.0
         fails(&both, line_of(&both, "random"), "not both");
         let zero = t.replace("random = 30", "random = 0");
         fails(&zero, line_of(&zero, "random"), "between 1 and");
+    }
+
+    #[test]
+    fn seed_override_draws_other_targets_and_keeps_line_numbers() {
+        let t = EXAMPLE.replace("points = [[5.0, 40.0], [12.0, 8.0]]", "random = 5");
+        let a = Scenario::from_toml_str_seeded(&t, "s.toml", Some(9)).unwrap();
+        let b = parse(&t.replace("seed = 1", "seed = 9")).unwrap();
+        assert_eq!(a, b);
+        let bad = t.replace("speed = 2.0", "speed = 0.0");
+        let e = Scenario::from_toml_str_seeded(&bad, "s.toml", Some(9)).unwrap_err();
+        assert_eq!(e.line.map(|l| l.0), Some(line_of(&bad, "speed = 0.0")));
     }
 
     #[test]
