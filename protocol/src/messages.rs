@@ -58,4 +58,6 @@ pub struct UgvStatus {
     pub pose: Pose,
     /// Sequence number of the site it is driving to (0: none yet).
     pub site_seq: u64,
+    /// m, the site it is driving to (or waiting at), if it has heard of one.
+    pub goal: Option<Point2<f64>>,
 }

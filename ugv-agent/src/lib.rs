@@ -56,6 +56,7 @@ impl UgvAgent {
                 tick: obs.tick,
                 pose: obs.pose,
                 site_seq: self.site.map_or(0, |s| s.seq),
+                goal: self.goal(),
             },
         )
     }

@@ -7,19 +7,24 @@
 //! [`EventSink`]. It never reads a clock, a file or a socket.
 //!
 //! Modules keep the jobs apart: `clock` (tick arithmetic), `physics` (kinematics and fuel),
-//! `targets` (hidden costs and processing progress), `stats` (the summary's counters),
-//! `world` (one tick's order of business).
+//! `targets` (hidden costs and processing progress), `judge` (when a mission is over, and how),
+//! `sink` (where events go), `stats` (the summary's counters), `world` (one tick's order of
+//! business).
 
 mod clock;
+mod judge;
 mod physics;
 mod rng;
 mod scenario;
+mod sink;
 mod stats;
 mod targets;
 mod world;
 
 pub use clock::Clock;
+pub use judge::Verdict;
 pub use rng::{Stream, stream_rng, unit_f64};
 pub use scenario::{Area, OnAbandon, ProcessingModel, Scenario, ScenarioError, SimParams};
+pub use sink::{EventSink, NullSink, VecSink};
 pub use stats::{MissionStatus, Summary};
-pub use world::{EventSink, NullSink, VecSink, World};
+pub use world::World;

@@ -10,8 +10,10 @@
 //! The same order is used by every engine, so every engine writes the same log.
 
 use crate::clock::Clock;
+use crate::judge;
 use crate::physics::{UavBody, UgvBody};
 use crate::scenario::Scenario;
+use crate::sink::EventSink;
 use crate::stats::{Counters, MissionStatus, Summary};
 use crate::targets::{TargetBook, TargetState};
 use nalgebra::Point2;
@@ -25,36 +27,6 @@ use protocol::{
 
 /// m: the UAV processes a target only when it is on it (the world snaps it onto waypoints).
 const ON_TARGET_M: f64 = 1e-6;
-
-/// Where the world's log events go. `t` is in sim seconds.
-pub trait EventSink {
-    /// Whether the per-tick `uav` / `ugv` state lines are wanted (building them costs time).
-    fn wants_states(&self) -> bool;
-    fn emit(&mut self, t: f64, event: Event);
-}
-
-/// Drops everything: the fastest run.
-pub struct NullSink;
-
-impl EventSink for NullSink {
-    fn wants_states(&self) -> bool {
-        false
-    }
-    fn emit(&mut self, _: f64, _: Event) {}
-}
-
-/// Keeps every event in memory (tests, and the checker run in-process).
-#[derive(Default)]
-pub struct VecSink(pub Vec<(f64, Event)>);
-
-impl EventSink for VecSink {
-    fn wants_states(&self) -> bool {
-        true
-    }
-    fn emit(&mut self, t: f64, event: Event) {
-        self.0.push((t, event));
-    }
-}
 
 #[derive(Debug, Clone, PartialEq)]
 struct MissionEnd {
@@ -261,25 +233,10 @@ impl World {
             self.uav.landed = true;
             self.refuel_left = self.clock.ticks_for(self.params.uav.refuel_time);
             let at = self.uav.position;
-            let home = (at - self.params.depot).norm() <= self.params.rendezvous_radius
-                && (self.ugv.pose.position - self.params.depot).norm()
-                    <= self.params.rendezvous_radius;
-            if home && self.targets.all_accounted() {
-                let status = if self.targets.count(TargetState::Unserviceable) > 0 {
-                    MissionStatus::Partial
-                } else {
-                    MissionStatus::Completed
-                };
-                let reason = match status {
-                    MissionStatus::Completed => {
-                        "every target processed; both vehicles at the depot".to_string()
-                    }
-                    _ => format!(
-                        "{} target(s) declared unserviceable; both vehicles at the depot",
-                        self.targets.count(TargetState::Unserviceable)
-                    ),
-                };
-                self.finish(t, status, reason, sink);
+            if let Some(v) =
+                judge::on_landing(&self.params, at, self.ugv.pose.position, &self.targets)
+            {
+                self.finish(t, v, sink);
                 return true;
             }
             self.counters.rendezvous += 1;
@@ -332,16 +289,11 @@ impl World {
             if !alive {
                 self.clock.tick += 1;
                 self.counters.fuel_depletions += 1;
-                let x = self.uav.position;
-                let reason = format!(
-                    "fuel depletion: the UAV ran dry in the air at ({:.2}, {:.2})",
-                    x.x, x.y
-                );
                 let now = self.clock.now();
                 if sink.wants_states() {
                     self.emit_states(now, UavMode::Flying, sink);
                 }
-                self.finish(now, MissionStatus::Failed, reason, sink);
+                self.finish(now, judge::depletion(self.uav.position), sink);
                 return true;
             }
         }
@@ -352,23 +304,19 @@ impl World {
     /// The time limit, checked at t_(n+1).
     fn after_tick(&mut self, sink: &mut dyn EventSink) -> bool {
         let now = self.clock.now();
-        if now > self.max_time + 1e-9 {
-            if sink.wants_states() {
-                let mode = if self.uav.landed {
-                    UavMode::Landed
-                } else {
-                    UavMode::Flying
-                };
-                self.emit_states(now, mode, sink);
-            }
-            let reason = format!(
-                "time limit: still running at sim.max_time = {} s",
-                self.max_time
-            );
-            self.finish(now, MissionStatus::Failed, reason, sink);
-            return true;
+        let Some(v) = judge::timeout(now, self.max_time) else {
+            return false;
+        };
+        if sink.wants_states() {
+            let mode = if self.uav.landed {
+                UavMode::Landed
+            } else {
+                UavMode::Flying
+            };
+            self.emit_states(now, mode, sink);
         }
-        false
+        self.finish(now, v, sink);
+        true
     }
 
     fn emit_states(&self, t: f64, mode: UavMode, sink: &mut dyn EventSink) {
@@ -455,24 +403,23 @@ impl World {
                 );
             }
             PlannerEvent::Abort { reason } => {
-                let reason = format!("the UAV aborted: {reason}");
-                self.finish(t, MissionStatus::Failed, reason, sink);
+                self.finish(t, judge::abort(reason), sink);
             }
         }
     }
 
-    fn finish(&mut self, t: f64, status: MissionStatus, reason: String, sink: &mut dyn EventSink) {
+    fn finish(&mut self, t: f64, verdict: judge::Verdict, sink: &mut dyn EventSink) {
         sink.emit(
             t,
             Event::MissionEnd {
-                status: status.as_str().to_string(),
-                reason: reason.clone(),
+                status: verdict.status.as_str().to_string(),
+                reason: verdict.reason.clone(),
                 costs: self.targets.costs().to_vec(),
             },
         );
         self.end = Some(MissionEnd {
-            status,
-            reason,
+            status: verdict.status,
+            reason: verdict.reason,
             time: t,
         });
     }
