@@ -2,11 +2,14 @@
 //!
 //! `messages` are the typed messages of one tick: the world's observations to each agent, the
 //! agents' commands back, and the UAV <-> UGV radio traffic (refuel sites one way, status the
-//! other). `events` is the JSON Lines log schema (docs/events.md). With the Zenoh issue this
-//! crate gains the codec, the key expressions and the typed bus; it is the only library crate
-//! that will know Zenoh.
+//! other). `events` is the JSON Lines log schema (docs/events.md). `codec` is the one module that
+//! turns messages into bytes and validates what comes back (bincode 2; docs/protocol.md), `keys`
+//! the one module of key expressions. With the Zenoh issue it gains the typed bus; it is the only
+//! library crate that will know Zenoh.
 
+pub mod codec;
 pub mod events;
+pub mod keys;
 pub mod messages;
 
 pub use events::{Event, LogLine, PlanSegment, UavMode};

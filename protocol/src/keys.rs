@@ -1,0 +1,114 @@
+//! Every Zenoh key expression tether uses, in one place, all under `tether/<mission>/`.
+//! docs/protocol.md lists them. Mission ids are checked so that one can never widen a key
+//! into another mission's (no `/`, wildcards or Zenoh's reserved characters).
+
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("mission id {0:?} is not valid: use 1-64 characters from A-Z, a-z, 0-9, '-' and '_'")]
+pub struct BadMissionId(pub String);
+
+/// The keys of one mission.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Keys {
+    root: String,
+}
+
+impl Keys {
+    pub fn new(mission: &str) -> Result<Self, BadMissionId> {
+        let ok = (1..=64).contains(&mission.len())
+            && mission
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        if !ok {
+            return Err(BadMissionId(mission.to_string()));
+        }
+        Ok(Self {
+            root: format!("tether/{mission}"),
+        })
+    }
+
+    /// Everything of this mission (for a subscriber that wants it all).
+    pub fn all(&self) -> String {
+        format!("{}/**", self.root)
+    }
+    /// world -> agents: the public mission spec (also served to late joiners).
+    pub fn spec(&self) -> String {
+        format!("{}/world/spec", self.root)
+    }
+    /// world -> UAV: the observation of each tick.
+    pub fn uav_observation(&self) -> String {
+        format!("{}/world/obs/uav", self.root)
+    }
+    /// world -> UGV: the observation of each tick.
+    pub fn ugv_observation(&self) -> String {
+        format!("{}/world/obs/ugv", self.root)
+    }
+    /// UAV -> world: commands (with the planner's events).
+    pub fn uav_command(&self) -> String {
+        format!("{}/uav/cmd", self.root)
+    }
+    /// UGV -> world: commands.
+    pub fn ugv_command(&self) -> String {
+        format!("{}/ugv/cmd", self.root)
+    }
+    /// UAV -> UGV: refuel sites.
+    pub fn site(&self) -> String {
+        format!("{}/uav/site", self.root)
+    }
+    /// UGV -> UAV: status.
+    pub fn ugv_status(&self) -> String {
+        format!("{}/ugv/status", self.root)
+    }
+    /// world -> anyone: the event-log lines as JSON.
+    pub fn telemetry(&self) -> String {
+        format!("{}/telemetry/events", self.root)
+    }
+    /// Liveliness token of `role` (one per role and mission).
+    pub fn alive(&self, role: crate::codec::Role) -> String {
+        format!("{}/alive/{}", self.root, role.as_str())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::codec::Role;
+
+    #[test]
+    fn keys_live_under_the_mission() {
+        let k = Keys::new("run-7").unwrap();
+        for key in [
+            k.spec(),
+            k.uav_observation(),
+            k.ugv_observation(),
+            k.uav_command(),
+            k.ugv_command(),
+            k.site(),
+            k.ugv_status(),
+            k.telemetry(),
+            k.alive(Role::Ugv),
+        ] {
+            assert!(key.starts_with("tether/run-7/"), "{key}");
+        }
+        assert_eq!(k.all(), "tether/run-7/**");
+    }
+
+    #[test]
+    fn mission_ids_cannot_escape_their_subtree() {
+        for bad in [
+            "",
+            "a/b",
+            "*",
+            "**",
+            "a$b",
+            "x?y",
+            "a#b",
+            "é",
+            &"x".repeat(65),
+        ] {
+            assert!(Keys::new(bad).is_err(), "{bad:?}");
+        }
+        assert!(Keys::new("Mission_01-a").is_ok());
+    }
+}
