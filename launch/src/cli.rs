@@ -20,6 +20,13 @@ pub enum Command {
     Plan(PlanArgs),
     /// Fly a mission in-process (world, UAV and UGV in lockstep) and print its summary.
     Sim(SimArgs),
+    /// Fly a mission as three processes (world, UAV, UGV) over Zenoh on this machine.
+    Run(RunArgs),
+    /// Run the world process of a distributed mission (docs/cli.md, "Processes").
+    World(world_sim::shell::WorldArgs),
+    /// Run an agent process of a distributed mission.
+    #[command(subcommand)]
+    Agent(AgentKind),
     /// Check an event log against the rules of the mission it records.
     Check(CheckArgs),
     /// Solve a TSPLIB EUC_2D instance and print one JSON line.
@@ -50,6 +57,35 @@ pub struct SimArgs {
     /// Write the event log (JSON Lines, docs/events.md) to this file.
     #[arg(long)]
     pub events: Option<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum AgentKind {
+    /// The UAV agent.
+    Uav(protocol::cli::AgentArgs),
+    /// The UGV agent.
+    Ugv(protocol::cli::AgentArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Scenario file (TOML, see docs/scenario.md).
+    pub scenario: PathBuf,
+    /// Override the scenario's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// lockstep: deterministic, every tick waits for all; realtime: the world follows the clock.
+    #[arg(long, value_enum, default_value = "lockstep")]
+    pub mode: protocol::wire::Mode,
+    /// Real-time factor in realtime mode (1 = real time, 10 = ten times faster).
+    #[arg(long, default_value_t = 1.0)]
+    pub rtf: f64,
+    /// Write the event log (JSON Lines) to this file (the world process writes it).
+    #[arg(long)]
+    pub events: Option<PathBuf>,
+    /// Mission id (default: one unique to this run, so parallel runs never cross).
+    #[arg(long)]
+    pub mission: Option<String>,
 }
 
 #[derive(Debug, Args)]

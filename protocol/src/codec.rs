@@ -43,6 +43,8 @@ pub struct Header {
     pub sender: Role,
     /// Per sender and key, counting from 1.
     pub seq: u64,
+    /// The tick the sender was in.
+    pub tick: u64,
     /// s, the sim time the sender stamped.
     pub sim_time: f64,
 }
@@ -153,6 +155,7 @@ mod tests {
             mission: "m1".into(),
             sender: Role::Uav,
             seq,
+            tick: 5,
             sim_time: 1.25,
         }
     }
@@ -184,6 +187,52 @@ mod tests {
             decode::<UgvStatus>(&bytes, "m1", Role::Ugv).unwrap().1,
             status
         );
+    }
+
+    #[test]
+    fn every_tick_message_round_trips() {
+        use crate::messages::{UavCommand, UgvObservation};
+        use crate::wire::{FromUav, ToUgv};
+        use planner_core::online::{PlannerEvent, SiteReason, UavAction};
+        let cmd = FromUav {
+            command: UavCommand {
+                tick: 3,
+                action: UavAction::Fly {
+                    to: Point2::new(1.0, 2.0),
+                },
+                events: vec![
+                    PlannerEvent::SiteUpdate {
+                        segment: 1,
+                        site: Point2::new(3.0, 4.0),
+                        reason: SiteReason::Backtrack,
+                    },
+                    PlannerEvent::TargetDeferred {
+                        target: 2,
+                        from_segment: 1,
+                        to_segment: 2,
+                    },
+                ],
+            },
+            sent: 5,
+        };
+        let bytes = encode(&header(3), &cmd);
+        assert_eq!(decode::<FromUav>(&bytes, "m1", Role::Uav).unwrap().1, cmd);
+        let obs = ToUgv {
+            obs: UgvObservation {
+                tick: 3,
+                pose: Pose::new(Point2::new(1.0, 1.0), 0.2),
+                uav_landed: true,
+            },
+            peer_expected: 2,
+        };
+        let bytes = encode(
+            &Header {
+                sender: Role::World,
+                ..header(3)
+            },
+            &obs,
+        );
+        assert_eq!(decode::<ToUgv>(&bytes, "m1", Role::World).unwrap().1, obs);
     }
 
     #[test]

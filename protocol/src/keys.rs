@@ -64,6 +64,18 @@ impl Keys {
     pub fn telemetry(&self) -> String {
         format!("{}/telemetry/events", self.root)
     }
+    /// world -> agents: the end of the mission.
+    pub fn end(&self) -> String {
+        format!("{}/world/end", self.root)
+    }
+    /// agent -> world: the end received.
+    pub fn ack(&self, role: crate::codec::Role) -> String {
+        format!("{}/{}/ack", self.root, role.as_str())
+    }
+    /// All liveliness tokens of this mission.
+    pub fn alive_all(&self) -> String {
+        format!("{}/alive/*", self.root)
+    }
     /// Liveliness token of `role` (one per role and mission).
     pub fn alive(&self, role: crate::codec::Role) -> String {
         format!("{}/alive/{}", self.root, role.as_str())

@@ -5,6 +5,8 @@
 //! (with the planner's events for the log) and, when the refuel site moves, the site update for
 //! the UGV. It adds no planning of its own.
 
+pub mod shell;
+
 use planner_core::online::{OnlinePlanner, PlannerEvent, UgvReport};
 use planner_core::{Plan, PlanError, SegmentOptions, plan_mission};
 use protocol::{MissionSpec, SiteUpdate, UavCommand, UavObservation, UgvStatus};

@@ -6,6 +6,7 @@
 //! the in-process engine feed it.
 
 pub mod controller;
+pub mod shell;
 
 use nalgebra::Point2;
 use planner_core::UgvParams;

@@ -78,3 +78,15 @@ impl Counters {
         self.last_backtrack_tick = Some(tick);
     }
 }
+
+/// The summary object (docs/cli.md lists every key).
+pub fn summary_json(s: &Summary, wall_ms: f64) -> serde_json::Value {
+    let mut v = serde_json::to_value(s).expect("a summary serializes");
+    let map = v.as_object_mut().expect("an object");
+    map.insert(
+        "wall_ms".into(),
+        serde_json::json!((wall_ms * 1000.0).round() / 1000.0),
+    );
+    map.insert("version".into(), serde_json::json!(protocol::VERSION));
+    v
+}

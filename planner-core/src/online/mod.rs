@@ -55,8 +55,10 @@ pub fn check_online(params: &MissionParams, dt: f64) -> Result<(), crate::segmen
 const AT_POINT_M: f64 = 1e-7;
 
 /// What the UAV does over the next tick.
+// Externally tagged (serde's default): the wire codec (bincode) cannot read internally tagged
+// enums.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "action", rename_all = "snake_case")]
+#[serde(rename_all = "snake_case")]
 pub enum UavAction {
     /// Fly straight toward `to` at full speed (stopping on it).
     Fly { to: Point2<f64> },
@@ -104,7 +106,7 @@ pub struct PlannedSegment {
 
 /// Something the planner decided that the log must show.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(rename_all = "snake_case")]
 pub enum PlannerEvent {
     /// The segmentation from the current segment on.
     Plan { segments: Vec<PlannedSegment> },

@@ -1,0 +1,285 @@
+//! The typed bus over a Zenoh session: the only code (with the process shells) that knows Zenoh.
+//!
+//! - Session: peer mode, multicast scouting off, explicit `--listen` / `--connect` endpoints
+//!   (full mesh: every process listens on an address the others can reach), fast connect
+//!   retries; a `--zenoh-config` json5 file is read first and the flags override it.
+//! - Publishers: reliable, congestion control Block, priority RealTime: nothing the protocol
+//!   needs may be dropped silently. Each frame carries the [`Header`] of `codec`.
+//! - Subscribers: every frame goes through `codec::decode`; what fails is counted by reason,
+//!   logged (rate-limited) and dropped.
+//! - Liveliness: each process declares `alive/<role>`; [`Bus::watch_peers`] reports arrivals
+//!   and losses.
+
+use crate::codec::{self, Header, PROTOCOL_VERSION, Reject, RejectCounts, Role};
+use crate::keys::{BadMissionId, Keys};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use thiserror::Error;
+use tokio::sync::mpsc;
+use zenoh::qos::{CongestionControl, Priority};
+use zenoh::sample::SampleKind;
+
+/// How a process joins the network: the flags every role binary takes.
+#[derive(Debug, Clone, Default)]
+pub struct NetOptions {
+    pub mission: String,
+    /// Endpoints to listen on, e.g. `tcp/127.0.0.1:7447`.
+    pub listen: Vec<String>,
+    /// Endpoints of the other processes.
+    pub connect: Vec<String>,
+    /// A Zenoh json5 configuration read first; the flags above override it.
+    pub zenoh_config: Option<PathBuf>,
+}
+
+#[derive(Debug, Error)]
+pub enum BusError {
+    #[error(transparent)]
+    Mission(#[from] BadMissionId),
+    #[error("cannot read the Zenoh configuration {path}: {message}")]
+    Config { path: String, message: String },
+    #[error("bad endpoint list: {0}")]
+    Endpoint(String),
+    #[error("Zenoh could not start: {0}")]
+    Open(String),
+    #[error("Zenoh error: {0}")]
+    Zenoh(String),
+}
+
+fn zerr(e: impl std::fmt::Display) -> BusError {
+    BusError::Zenoh(e.to_string())
+}
+
+/// A peer appearing or disappearing (its liveliness token).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PeerEvent {
+    Alive(Role),
+    Lost(Role),
+}
+
+/// One process's connection to the mission.
+pub struct Bus {
+    session: zenoh::Session,
+    pub keys: Keys,
+    pub mission: String,
+    pub role: Role,
+    rejects: Arc<Mutex<RejectCounts>>,
+    keep: Mutex<Vec<zenoh::pubsub::Subscriber<()>>>,
+    keep_live: Mutex<Vec<zenoh::liveliness::LivelinessToken>>,
+}
+
+/// Builds the Zenoh configuration from a file (if any) and the flags.
+pub fn zenoh_config(opts: &NetOptions) -> Result<zenoh::Config, BusError> {
+    let mut cfg = match &opts.zenoh_config {
+        Some(p) => zenoh::Config::from_file(p).map_err(|e| BusError::Config {
+            path: p.display().to_string(),
+            message: e.to_string(),
+        })?,
+        None => {
+            let mut c = zenoh::Config::default();
+            c.insert_json5("mode", "\"peer\"").map_err(zerr)?;
+            c.insert_json5("scouting/multicast/enabled", "false")
+                .map_err(zerr)?;
+            c
+        }
+    };
+    let list = |v: &[String]| serde_json_list(v);
+    if !opts.listen.is_empty() {
+        cfg.insert_json5("listen/endpoints", &list(&opts.listen))
+            .map_err(|e| BusError::Endpoint(format!("--listen {:?}: {e}", opts.listen)))?;
+    }
+    if !opts.connect.is_empty() {
+        cfg.insert_json5("connect/endpoints", &list(&opts.connect))
+            .map_err(|e| BusError::Endpoint(format!("--connect {:?}: {e}", opts.connect)))?;
+    }
+    if opts.zenoh_config.is_none() {
+        cfg.insert_json5(
+            "connect/retry",
+            "{period_init_ms: 20, period_max_ms: 200, period_increase_factor: 2}",
+        )
+        .map_err(zerr)?;
+    }
+    Ok(cfg)
+}
+
+fn serde_json_list(v: &[String]) -> String {
+    let items: Vec<String> = v.iter().map(|s| format!("{s:?}")).collect();
+    format!("[{}]", items.join(","))
+}
+
+impl Bus {
+    /// Opens the session for `role` in `opts.mission`.
+    pub async fn open(opts: &NetOptions, role: Role) -> Result<Bus, BusError> {
+        let keys = Keys::new(&opts.mission)?;
+        let cfg = zenoh_config(opts)?;
+        let session = zenoh::open(cfg)
+            .await
+            .map_err(|e| BusError::Open(e.to_string()))?;
+        Ok(Bus {
+            session,
+            keys,
+            mission: opts.mission.clone(),
+            role,
+            rejects: Arc::new(Mutex::new(RejectCounts::default())),
+            keep: Mutex::new(Vec::new()),
+            keep_live: Mutex::new(Vec::new()),
+        })
+    }
+
+    /// A typed publisher on `key`.
+    pub async fn publisher(&self, key: String) -> Result<Pub, BusError> {
+        let publisher = self
+            .session
+            .declare_publisher(key)
+            .congestion_control(CongestionControl::Block)
+            .priority(Priority::RealTime)
+            .express(true)
+            .await
+            .map_err(zerr)?;
+        Ok(Pub {
+            publisher,
+            seq: 0,
+            mission: self.mission.clone(),
+            role: self.role,
+        })
+    }
+
+    /// Decoded frames from `sender` on `key`; anything else is counted and dropped.
+    pub async fn subscribe<T>(
+        &self,
+        key: String,
+        sender: Role,
+    ) -> Result<mpsc::UnboundedReceiver<(Header, T)>, BusError>
+    where
+        T: DeserializeOwned + Send + 'static,
+    {
+        let (tx, rx) = mpsc::unbounded_channel();
+        let mission = self.mission.clone();
+        let rejects = self.rejects.clone();
+        let key_name = key.clone();
+        let sub = self
+            .session
+            .declare_subscriber(key)
+            .callback(move |sample| {
+                let bytes = sample.payload().to_bytes();
+                match codec::decode::<T>(&bytes, &mission, sender) {
+                    Ok(frame) => {
+                        let _ = tx.send(frame);
+                    }
+                    Err(r) => reject(&rejects, &key_name, &r),
+                }
+            })
+            .await
+            .map_err(zerr)?;
+        self.keep.lock().expect("not poisoned").push(sub);
+        Ok(rx)
+    }
+
+    /// Declares this process alive (`alive/<role>`), for as long as the bus lives.
+    pub async fn announce(&self) -> Result<(), BusError> {
+        let token = self
+            .session
+            .liveliness()
+            .declare_token(self.keys.alive(self.role))
+            .await
+            .map_err(zerr)?;
+        self.keep_live.lock().expect("not poisoned").push(token);
+        Ok(())
+    }
+
+    /// Arrivals (including those already alive) and losses of the mission's processes.
+    pub async fn watch_peers(&self) -> Result<mpsc::UnboundedReceiver<PeerEvent>, BusError> {
+        let (tx, rx) = mpsc::unbounded_channel();
+        let sub = self
+            .session
+            .liveliness()
+            .declare_subscriber(self.keys.alive_all())
+            .history(true)
+            .callback(move |sample| {
+                let role = match sample.key_expr().as_str().rsplit('/').next() {
+                    Some("world") => Role::World,
+                    Some("uav") => Role::Uav,
+                    Some("ugv") => Role::Ugv,
+                    _ => return,
+                };
+                let ev = match sample.kind() {
+                    SampleKind::Put => PeerEvent::Alive(role),
+                    SampleKind::Delete => PeerEvent::Lost(role),
+                };
+                let _ = tx.send(ev);
+            })
+            .await
+            .map_err(zerr)?;
+        self.keep.lock().expect("not poisoned").push(sub);
+        Ok(rx)
+    }
+
+    /// Frames rejected so far, by reason.
+    pub fn rejects(&self) -> RejectCounts {
+        *self.rejects.lock().expect("not poisoned")
+    }
+
+    /// Closes the session (queued data may be discarded: acknowledge what matters first).
+    pub async fn close(self) {
+        drop(self.keep);
+        drop(self.keep_live);
+        let _ = self.session.close().await;
+    }
+}
+
+/// Counts a rejected frame; logs the first few of each kind, then every thousandth.
+fn reject(counts: &Mutex<RejectCounts>, key: &str, r: &Reject) {
+    let mut c = counts.lock().expect("not poisoned");
+    c.count(r);
+    let n = c.total();
+    if n <= 5 || n % 1000 == 0 {
+        tracing::warn!(key, total_rejected = n, "dropped a frame: {r}");
+    }
+}
+
+/// A typed publisher with its own sequence numbers.
+pub struct Pub {
+    publisher: zenoh::pubsub::Publisher<'static>,
+    seq: u64,
+    mission: String,
+    role: Role,
+}
+
+impl Pub {
+    /// Publishes `body` stamped with `tick` and `sim_time` (s).
+    pub async fn send<T: Serialize>(
+        &mut self,
+        tick: u64,
+        sim_time: f64,
+        body: &T,
+    ) -> Result<(), BusError> {
+        self.seq += 1;
+        let header = Header {
+            version: PROTOCOL_VERSION,
+            mission: self.mission.clone(),
+            sender: self.role,
+            seq: self.seq,
+            tick,
+            sim_time,
+        };
+        self.publisher
+            .put(codec::encode(&header, body))
+            .await
+            .map_err(zerr)
+    }
+
+    /// Frames published so far.
+    pub fn sent(&self) -> u64 {
+        self.seq
+    }
+
+    /// Whether a subscriber is matched (messages sent before are lost).
+    pub async fn matched(&self) -> bool {
+        self.publisher
+            .matching_status()
+            .await
+            .map(|m| m.matching())
+            .unwrap_or(false)
+    }
+}

@@ -1,0 +1,58 @@
+//! The flags every role process takes (docs/cli.md, "Processes"), shared by the per-crate
+//! binaries and `tether world` / `tether agent`.
+
+use crate::bus::NetOptions;
+use crate::wire::Mode;
+use clap::Args;
+use std::path::PathBuf;
+
+/// How a process joins the mission's network.
+#[derive(Debug, Clone, Args)]
+pub struct NetArgs {
+    /// Mission id: processes of one mission share it; other missions' traffic is ignored.
+    #[arg(long)]
+    pub mission: String,
+    /// Endpoint to listen on (repeatable), e.g. tcp/127.0.0.1:7447.
+    #[arg(long)]
+    pub listen: Vec<String>,
+    /// Endpoint of another process to connect to (repeatable).
+    #[arg(long)]
+    pub connect: Vec<String>,
+    /// Zenoh configuration file (json5), read first; the flags above override it.
+    #[arg(long)]
+    pub zenoh_config: Option<PathBuf>,
+    /// lockstep: every tick waits for all; realtime: the world follows the wall clock.
+    #[arg(long, value_enum, default_value = "lockstep")]
+    pub mode: Mode,
+}
+
+impl NetArgs {
+    pub fn options(&self) -> NetOptions {
+        NetOptions {
+            mission: self.mission.clone(),
+            listen: self.listen.clone(),
+            connect: self.connect.clone(),
+            zenoh_config: self.zenoh_config.clone(),
+        }
+    }
+}
+
+/// The UAV's and the UGV's flags: they need no scenario, the world sends the public spec.
+#[derive(Debug, Clone, Args)]
+pub struct AgentArgs {
+    #[command(flatten)]
+    pub net: NetArgs,
+    /// Seconds to wait for the other processes to appear.
+    #[arg(long, default_value_t = 30.0)]
+    pub join_timeout: f64,
+}
+
+/// Logs on stderr, filtered by RUST_LOG (default: warnings; Zenoh's own chatter only on errors).
+pub fn init_tracing() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn,zenoh=error"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}

@@ -1,0 +1,294 @@
+//! Pieces every process shell shares: waiting for the other processes, and for publishers to be
+//! matched before their first message (Zenoh drops what is published before).
+
+use crate::bus::{Bus, PeerEvent, Pub};
+use crate::codec::Role;
+use std::time::{Duration, Instant};
+use tokio::sync::mpsc::UnboundedReceiver;
+
+/// Why a process gave up before or during the mission.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ShellError {
+    /// A peer did not appear in time.
+    Join(String),
+    /// A peer disappeared.
+    Lost(Role),
+}
+
+impl std::fmt::Display for ShellError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ShellError::Join(w) => write!(f, "{w}"),
+            ShellError::Lost(r) => write!(f, "lost the {} process", r.as_str()),
+        }
+    }
+}
+
+/// Waits until every role in `need` has announced itself.
+pub async fn wait_for_peers(
+    peers: &mut UnboundedReceiver<PeerEvent>,
+    need: &[Role],
+    timeout: Duration,
+) -> Result<(), ShellError> {
+    let deadline = Instant::now() + timeout;
+    let mut seen: Vec<Role> = Vec::new();
+    while !need.iter().all(|r| seen.contains(r)) {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match tokio::time::timeout(left, peers.recv()).await {
+            Ok(Some(PeerEvent::Alive(r))) => seen.push(r),
+            Ok(Some(PeerEvent::Lost(r))) => seen.retain(|&x| x != r),
+            Ok(None) | Err(_) => {
+                let missing: Vec<&str> = need
+                    .iter()
+                    .filter(|r| !seen.contains(r))
+                    .map(|r| r.as_str())
+                    .collect();
+                return Err(ShellError::Join(format!(
+                    "timed out after {:.0} s waiting for: {}",
+                    timeout.as_secs_f64(),
+                    missing.join(", ")
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Waits until each publisher has a matched subscriber.
+pub async fn wait_matched(pubs: &[&Pub], timeout: Duration) -> Result<(), ShellError> {
+    let deadline = Instant::now() + timeout;
+    for p in pubs {
+        while !p.matched().await {
+            if Instant::now() >= deadline {
+                return Err(ShellError::Join(
+                    "a peer's subscriptions did not arrive in time".into(),
+                ));
+            }
+            tokio::time::sleep(Duration::from_millis(2)).await;
+        }
+    }
+    Ok(())
+}
+
+/// Opens the bus, mapping a failure to a message for the user.
+pub async fn open(opts: &crate::bus::NetOptions, role: Role) -> Result<Bus, String> {
+    Bus::open(opts, role).await.map_err(|e| e.to_string())
+}
+
+use crate::cli::AgentArgs;
+use crate::codec::Header;
+use crate::exit;
+use crate::keys::Keys;
+use crate::wire::{Ack, End, Mode, SpecMsg, spec_hash};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::collections::VecDeque;
+
+/// What an agent process needs from its state machine: the rest of the loop is shared.
+pub trait AgentCore: Sized {
+    /// The world's per-tick message to this agent.
+    type Obs: DeserializeOwned + Send + 'static;
+    /// What the other agent sends this one.
+    type PeerIn: DeserializeOwned + Send + 'static;
+    /// What this agent sends the other one.
+    type PeerOut: Serialize;
+    /// The command sent back to the world.
+    type Cmd: Serialize;
+    const ROLE: Role;
+    const PEER: Role;
+    fn obs_key(keys: &Keys) -> String;
+    fn cmd_key(keys: &Keys) -> String;
+    fn peer_in_key(keys: &Keys) -> String;
+    fn peer_out_key(keys: &Keys) -> String;
+    /// Builds the state machine from the world's spec (an error refuses to fly: exit 2).
+    fn from_spec(spec: &SpecMsg) -> Result<Self, String>;
+    fn tick(obs: &Self::Obs) -> u64;
+    fn peer_expected(obs: &Self::Obs) -> u64;
+    fn handle_peer(&mut self, m: Self::PeerIn);
+    /// One tick: returns the message for the other agent, if any.
+    fn step(&mut self, obs: &Self::Obs) -> Option<Self::PeerOut>;
+    /// The command of the last step, reporting `sent` peer messages so far.
+    fn command(&self, sent: u64) -> Self::Cmd;
+}
+
+fn agent_fail(role: Role, code: u8, msg: impl std::fmt::Display) -> u8 {
+    eprintln!("{}-agent: {msg}", role.as_str());
+    code
+}
+
+/// Runs an agent process to the end of the mission; returns the exit code.
+pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
+    let role = A::ROLE;
+    let bus = match open(&args.net.options(), role).await {
+        Ok(b) => b,
+        Err(e) => return agent_fail(role, exit::INFRA, e),
+    };
+    let k = bus.keys.clone();
+    let setup = async {
+        let spec = bus.subscribe::<SpecMsg>(k.spec(), Role::World).await?;
+        let obs = bus.subscribe::<A::Obs>(A::obs_key(&k), Role::World).await?;
+        let peer_in = bus
+            .subscribe::<A::PeerIn>(A::peer_in_key(&k), A::PEER)
+            .await?;
+        let end = bus.subscribe::<End>(k.end(), Role::World).await?;
+        let peers = bus.watch_peers().await?;
+        let cmd = bus.publisher(A::cmd_key(&k)).await?;
+        let peer_out = bus.publisher(A::peer_out_key(&k)).await?;
+        let ack = bus.publisher(k.ack(role)).await?;
+        bus.announce().await?;
+        Ok::<_, crate::bus::BusError>((spec, obs, peer_in, end, peers, cmd, peer_out, ack))
+    };
+    let (
+        mut spec_rx,
+        mut obs_rx,
+        peer_in,
+        mut end_rx,
+        mut peers,
+        mut cmd_pub,
+        mut peer_pub,
+        mut ack_pub,
+    ) = match setup.await {
+        Ok(x) => x,
+        Err(e) => return agent_fail(role, exit::INFRA, e),
+    };
+    let join = Duration::from_secs_f64(args.join_timeout);
+    if let Err(e) = wait_for_peers(&mut peers, &[Role::World, A::PEER], join).await {
+        return agent_fail(role, exit::INFRA, e);
+    }
+    if let Err(e) = wait_matched(&[&cmd_pub, &peer_pub, &ack_pub], join).await {
+        return agent_fail(role, exit::INFRA, e);
+    }
+    let spec = tokio::select! {
+        Some((_, s)) = spec_rx.recv() => s,
+        Some(PeerEvent::Lost(r)) = peers.recv() => return agent_fail(role, exit::INFRA, ShellError::Lost(r)),
+        _ = tokio::time::sleep(join) => return agent_fail(role, exit::INFRA, "no mission spec from the world"),
+    };
+    if spec.version != crate::VERSION {
+        return agent_fail(
+            role,
+            exit::USAGE,
+            format!(
+                "the world runs tether {}, this is {}: start every process from the same build",
+                spec.version,
+                crate::VERSION
+            ),
+        );
+    }
+    if spec.spec_hash != spec_hash(&spec.spec) || spec.mode != args.net.mode {
+        return agent_fail(
+            role,
+            exit::USAGE,
+            format!(
+                "mission spec mismatch (hash {:x} vs {:x}, mode {} vs {}): the processes disagree on the mission",
+                spec.spec_hash,
+                spec_hash(&spec.spec),
+                spec.mode.as_str(),
+                args.net.mode.as_str()
+            ),
+        );
+    }
+    let mut core = match A::from_spec(&spec) {
+        Ok(c) => c,
+        Err(e) => return agent_fail(role, exit::USAGE, e),
+    };
+    let mut inbox = Inbox::new(peer_in);
+    loop {
+        tokio::select! {
+            Some((_, obs)) = obs_rx.recv() => {
+                let n = A::tick(&obs);
+                match spec.mode {
+                    Mode::Lockstep => {
+                        if let Err(e) = inbox.fill_to(A::peer_expected(&obs), &mut peers).await {
+                            return agent_fail(role, exit::INFRA, e);
+                        }
+                    }
+                    Mode::Realtime => inbox.drain(),
+                }
+                for m in inbox.take_before(n) {
+                    core.handle_peer(m);
+                }
+                let out = core.step(&obs);
+                let t = n as f64 * spec.dt;
+                if let Some(m) = out
+                    && let Err(e) = peer_pub.send(n, t, &m).await
+                {
+                    return agent_fail(role, exit::INFRA, e);
+                }
+                if let Err(e) = cmd_pub.send(n, t, &core.command(peer_pub.sent())).await {
+                    return agent_fail(role, exit::INFRA, e);
+                }
+            }
+            Some((_, end)) = end_rx.recv() => {
+                let _ = ack_pub.send(0, 0.0, &Ack).await;
+                // Stay until the world has gone (it waits for our ack), at most 2 s.
+                let _ = tokio::time::timeout(Duration::from_secs(2), async {
+                    while let Some(ev) = peers.recv().await {
+                        if ev == PeerEvent::Lost(Role::World) {
+                            break;
+                        }
+                    }
+                })
+                .await;
+                bus.close().await;
+                return end.exit_code;
+            }
+            Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {
+                return agent_fail(role, exit::INFRA, ShellError::Lost(r));
+            },
+        }
+    }
+}
+
+/// Messages from the other agent, held until the tick that may use them.
+struct Inbox<T> {
+    rx: UnboundedReceiver<(Header, T)>,
+    pending: VecDeque<(Header, T)>,
+    received: u64,
+}
+
+impl<T> Inbox<T> {
+    fn new(rx: UnboundedReceiver<(Header, T)>) -> Self {
+        Self {
+            rx,
+            pending: VecDeque::new(),
+            received: 0,
+        }
+    }
+
+    /// Waits until `expected` messages have arrived (the lockstep barrier).
+    async fn fill_to(
+        &mut self,
+        expected: u64,
+        peers: &mut UnboundedReceiver<PeerEvent>,
+    ) -> Result<(), ShellError> {
+        while self.received < expected {
+            tokio::select! {
+                Some(m) = self.rx.recv() => {
+                    self.received += 1;
+                    self.pending.push_back(m);
+                }
+                Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {
+                    return Err(ShellError::Lost(r));
+                },
+            }
+        }
+        Ok(())
+    }
+
+    /// Takes whatever has arrived (real time: no barrier).
+    fn drain(&mut self) {
+        while let Ok(m) = self.rx.try_recv() {
+            self.received += 1;
+            self.pending.push_back(m);
+        }
+    }
+
+    /// The held messages sent before tick `n`, in order.
+    fn take_before(&mut self, n: u64) -> Vec<T> {
+        let mut out = Vec::new();
+        while self.pending.front().is_some_and(|(h, _)| h.tick < n) {
+            out.push(self.pending.pop_front().expect("checked").1);
+        }
+        out
+    }
+}

@@ -1,0 +1,188 @@
+//! `tether run`: three real processes over real Zenoh on loopback.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+use tests::{run_cli, stderr, stdout, workspace_root};
+
+const BIN: &str = env!("CARGO_BIN_EXE_tether-under-test");
+
+fn tether(args: &[&str]) -> std::process::Output {
+    run_cli(BIN, args)
+}
+
+fn out_dir() -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("processes");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn summary(o: &std::process::Output) -> Value {
+    serde_json::from_str(stdout(o).lines().last().expect("a summary")).expect("JSON")
+}
+
+/// A scenario file derived from the paper's with `edit` applied.
+fn scenario(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
+    let p = out_dir().join(format!("{name}.toml"));
+    std::fs::write(&p, edit(text)).unwrap();
+    p
+}
+
+#[test]
+fn lockstep_logs_equal_the_in_process_engine_byte_for_byte() {
+    let random = scenario("random25", |t| {
+        let start = t.find("points = [").unwrap();
+        let end = t.find("]\n\n[processing]").unwrap() + 2;
+        format!("{}random = 25{}", &t[..start], &t[end..])
+    });
+    let cases: Vec<(PathBuf, &str)> = vec![
+        (workspace_root().join("scenarios/paper.toml"), "1"),
+        (workspace_root().join("scenarios/paper.toml"), "8"),
+        (random.clone(), "3"),
+    ];
+    for (i, (path, seed)) in cases.iter().enumerate() {
+        let p = path.to_str().unwrap();
+        let (a, b) = (
+            out_dir().join(format!("sim{i}.jsonl")),
+            out_dir().join(format!("run{i}.jsonl")),
+        );
+        let s = tether(&["sim", p, "--seed", seed, "--events", a.to_str().unwrap()]);
+        assert!(s.status.code().is_some_and(|c| c <= 1), "{}", stderr(&s));
+        let r = tether(&["run", p, "--seed", seed, "--events", b.to_str().unwrap()]);
+        assert_eq!(r.status.code(), s.status.code(), "{}", stderr(&r));
+        let sum = summary(&r);
+        assert_eq!(sum["mode"], "lockstep");
+        assert_eq!(sum["rejected"]["garbage"], 0);
+        assert!(
+            std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
+            "case {i}: logs differ"
+        );
+        let c = tether(&["check", b.to_str().unwrap()]);
+        assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
+    }
+}
+
+#[test]
+fn realtime_mode_completes_and_its_log_checks() {
+    // Three of the paper's targets at ten times real time: a short mission, 5 ms per tick.
+    let short = scenario("short", |t| {
+        let start = t.find("points = [").unwrap();
+        let end = t.find("]\n\n[processing]").unwrap() + 2;
+        format!(
+            "{}points = [[5.0, 40.0], [12.0, 8.0], [40.0, 12.0]]{}",
+            &t[..start],
+            &t[end..]
+        )
+    });
+    let log = out_dir().join("realtime.jsonl");
+    let r = tether(&[
+        "run",
+        short.to_str().unwrap(),
+        "--mode",
+        "realtime",
+        "--rtf",
+        "10",
+        "--events",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(0), "{}\n{}", stdout(&r), stderr(&r));
+    let s = summary(&r);
+    assert_eq!(s["mode"], "realtime");
+    let rtf = s["rtf"].as_f64().unwrap();
+    assert!(rtf > 5.0 && rtf < 10.5, "achieved rtf {rtf}");
+    let c = tether(&["check", log.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
+}
+
+/// Processes whose command line mentions `needle`.
+fn processes_with(needle: &str) -> Vec<u32> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        if let Ok(cmd) = std::fs::read(format!("/proc/{pid}/cmdline"))
+            && String::from_utf8_lossy(&cmd).contains(needle)
+        {
+            out.push(pid);
+        }
+    }
+    out
+}
+
+#[test]
+fn a_killed_child_fails_the_run_fast_and_leaves_no_orphans() {
+    let mission = format!("killtest-{}", std::process::id());
+    let mut run = Command::new(BIN)
+        .args([
+            "run",
+            "scenarios/paper.toml",
+            "--mode",
+            "realtime",
+            "--rtf",
+            "1",
+            "--mission",
+            &mission,
+        ])
+        .current_dir(workspace_root())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the three children, then kill the UAV's.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let uav = loop {
+        let agents: Vec<u32> = processes_with(&mission)
+            .into_iter()
+            .filter(|&p| {
+                std::fs::read(format!("/proc/{p}/cmdline"))
+                    .is_ok_and(|c| String::from_utf8_lossy(&c).contains("agent\0uav"))
+            })
+            .collect();
+        if let Some(&p) = agents.first() {
+            break p;
+        }
+        assert!(Instant::now() < deadline, "the uav-agent never started");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    std::thread::sleep(Duration::from_millis(500));
+    let killed_at = Instant::now();
+    Command::new("kill")
+        .args(["-9", &uav.to_string()])
+        .status()
+        .unwrap();
+    let status = loop {
+        if let Some(s) = run.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            killed_at.elapsed() < Duration::from_secs(10),
+            "tether run hangs after a child died"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut err = String::new();
+    use std::io::Read;
+    run.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert_eq!(status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("uav-agent"),
+        "the message names the dead process: {err}"
+    );
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(
+        processes_with(&mission).is_empty(),
+        "orphans left: {:?}",
+        processes_with(&mission)
+    );
+}
+
+#[test]
+fn a_bad_scenario_is_a_usage_error_before_anything_starts() {
+    let bad = scenario("bad_run", |t| t.replace("speed = 2.0", "speed = -1.0"));
+    let r = tether(&["run", bad.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(stderr(&r).contains("uav.speed must be positive"));
+}

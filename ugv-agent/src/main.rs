@@ -1,0 +1,25 @@
+//! The `ugv-agent` process (see `ugv_agent::shell`).
+
+use clap::Parser;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "ugv-agent",
+    version,
+    about = "The UGV of a tether mission, as a Zenoh process"
+)]
+struct Cli {
+    #[command(flatten)]
+    args: protocol::cli::AgentArgs,
+}
+
+fn main() -> ExitCode {
+    protocol::cli::init_tracing();
+    let cli = Cli::parse();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .expect("a tokio runtime");
+    ExitCode::from(rt.block_on(ugv_agent::shell::run_role(cli.args)))
+}

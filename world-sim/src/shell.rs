@@ -1,0 +1,316 @@
+//! The world's process: a thin tokio shell around [`World`] (the Zenoh side of docs/protocol.md).
+//!
+//! Lockstep: per tick, publish both observations (each with the peer-message count the barrier
+//! needs), wait for both commands of that tick, step the world, log. Real time: ticks follow the
+//! wall clock scaled by `--rtf`; the commands that have arrived are used, a silent agent's vehicle
+//! keeps its last command, and nothing waits. Either way the world is the log's one writer.
+
+use crate::sink::{EventSink, JsonlSink, NullSink};
+use crate::stats::{MissionStatus, summary_json};
+use crate::{Scenario, World};
+use clap::Args;
+use planner_core::online::UavAction;
+use protocol::bus::PeerEvent;
+use protocol::cli::NetArgs;
+use protocol::codec::Role;
+use protocol::exit;
+use protocol::shell::{ShellError, wait_for_peers, wait_matched};
+use protocol::wire::{Ack, End, FromUav, FromUgv, Mode, SpecMsg, ToUav, ToUgv, spec_hash};
+use protocol::{UavCommand, UgvCommand};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// The world process's flags.
+#[derive(Debug, Clone, Args)]
+pub struct WorldArgs {
+    /// Scenario file (TOML, docs/scenario.md).
+    pub scenario: PathBuf,
+    #[command(flatten)]
+    pub net: NetArgs,
+    /// Override the scenario's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Write the event log (JSON Lines) to this file.
+    #[arg(long)]
+    pub events: Option<PathBuf>,
+    /// Real-time factor in realtime mode (1 = real time).
+    #[arg(long, default_value_t = 1.0)]
+    pub rtf: f64,
+    /// Seconds to wait for the agents to appear.
+    #[arg(long, default_value_t = 30.0)]
+    pub join_timeout: f64,
+}
+
+/// Runs the world process to the end of the mission; returns the exit code.
+pub async fn run_role(args: WorldArgs) -> u8 {
+    let text = match std::fs::read_to_string(&args.scenario) {
+        Ok(t) => t,
+        Err(e) => {
+            return usage(format!(
+                "cannot read scenario {}: {e}",
+                args.scenario.display()
+            ));
+        }
+    };
+    let scenario = match Scenario::from_toml_str_seeded(
+        &text,
+        &args.scenario.display().to_string(),
+        args.seed,
+    ) {
+        Ok(s) => s,
+        Err(e) => return usage(e.to_string()),
+    };
+    if !(args.rtf.is_finite() && args.rtf > 0.0) {
+        return usage(format!("--rtf must be a positive number, got {}", args.rtf));
+    }
+    match &args.events {
+        Some(path) => match std::fs::File::create(path) {
+            Ok(f) => {
+                let mut sink = JsonlSink::new(f);
+                let code = fly(&args, &scenario, &mut sink).await;
+                if let Err(e) = sink.finish() {
+                    eprintln!("world-sim: cannot write event log {}: {e}", path.display());
+                    return exit::INFRA;
+                }
+                code
+            }
+            Err(e) => usage(format!("cannot create event log {}: {e}", path.display())),
+        },
+        None => fly(&args, &scenario, &mut NullSink).await,
+    }
+}
+
+fn usage(msg: String) -> u8 {
+    eprintln!("world-sim: {msg}");
+    exit::USAGE
+}
+
+fn infra(msg: impl std::fmt::Display) -> u8 {
+    eprintln!("world-sim: {msg}");
+    exit::INFRA
+}
+
+async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) -> u8 {
+    let bus = match protocol::shell::open(&args.net.options(), Role::World).await {
+        Ok(b) => b,
+        Err(e) => return infra(e),
+    };
+    let k = bus.keys.clone();
+    let setup = async {
+        let uav_cmds = bus.subscribe::<FromUav>(k.uav_command(), Role::Uav).await?;
+        let ugv_cmds = bus.subscribe::<FromUgv>(k.ugv_command(), Role::Ugv).await?;
+        let uav_acks = bus.subscribe::<Ack>(k.ack(Role::Uav), Role::Uav).await?;
+        let ugv_acks = bus.subscribe::<Ack>(k.ack(Role::Ugv), Role::Ugv).await?;
+        let peers = bus.watch_peers().await?;
+        let spec = bus.publisher(k.spec()).await?;
+        let to_uav = bus.publisher(k.uav_observation()).await?;
+        let to_ugv = bus.publisher(k.ugv_observation()).await?;
+        let end = bus.publisher(k.end()).await?;
+        bus.announce().await?;
+        Ok::<_, protocol::bus::BusError>((
+            uav_cmds, ugv_cmds, uav_acks, ugv_acks, peers, spec, to_uav, to_ugv, end,
+        ))
+    };
+    let (
+        mut uav_cmds,
+        mut ugv_cmds,
+        mut uav_acks,
+        mut ugv_acks,
+        mut peers,
+        mut spec_pub,
+        mut to_uav,
+        mut to_ugv,
+        mut end_pub,
+    ) = match setup.await {
+        Ok(x) => x,
+        Err(e) => return infra(e),
+    };
+    let join = Duration::from_secs_f64(args.join_timeout);
+    if let Err(e) = wait_for_peers(&mut peers, &[Role::Uav, Role::Ugv], join).await {
+        return infra(e);
+    }
+    if let Err(e) = wait_matched(&[&spec_pub, &to_uav, &to_ugv, &end_pub], join).await {
+        return infra(e);
+    }
+
+    let mut world = World::new(scenario);
+    let spec = world.spec();
+    let msg = SpecMsg {
+        spec_hash: spec_hash(&spec),
+        spec,
+        dt: scenario.sim.dt,
+        seed: scenario.seed,
+        version: protocol::VERSION.to_string(),
+        mode: args.net.mode,
+    };
+    if let Err(e) = spec_pub.send(0, 0.0, &msg).await {
+        return infra(e);
+    }
+    world.start(protocol::VERSION, sink);
+    let started = Instant::now();
+    let mut last_progress = Instant::now();
+    let mut uav_sent = 0u64;
+    let mut ugv_sent = 0u64;
+    let mut uav_cmd = UavCommand {
+        tick: 0,
+        action: UavAction::Land,
+        events: Vec::new(),
+    };
+    let mut ugv_cmd = UgvCommand {
+        tick: 0,
+        rotate: 0.0,
+        drive: 0.0,
+    };
+    loop {
+        let n = world.clock().tick;
+        let t = world.clock().now();
+        if args.net.mode == Mode::Realtime {
+            let due = started + Duration::from_secs_f64(t / args.rtf);
+            tokio::time::sleep_until(due.into()).await;
+        }
+        let sends = async {
+            to_uav
+                .send(
+                    n,
+                    t,
+                    &ToUav {
+                        obs: world.observe_uav(),
+                        peer_expected: ugv_sent,
+                    },
+                )
+                .await?;
+            to_ugv
+                .send(
+                    n,
+                    t,
+                    &ToUgv {
+                        obs: world.observe_ugv(),
+                        peer_expected: uav_sent,
+                    },
+                )
+                .await
+        };
+        if let Err(e) = sends.await {
+            return infra(e);
+        }
+        match args.net.mode {
+            Mode::Lockstep => {
+                let (mut got_uav, mut got_ugv) = (false, false);
+                while !(got_uav && got_ugv) {
+                    tokio::select! {
+                        Some((_, m)) = uav_cmds.recv() => if m.command.tick == n {
+                            uav_sent = m.sent;
+                            uav_cmd = m.command;
+                            got_uav = true;
+                        },
+                        Some((_, m)) = ugv_cmds.recv() => if m.command.tick == n {
+                            ugv_sent = m.sent;
+                            ugv_cmd = m.command;
+                            got_ugv = true;
+                        },
+                        Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {
+                            return lost(r, &world);
+                        },
+                    }
+                }
+            }
+            Mode::Realtime => {
+                // This tick's commands may arrive until the next tick is due; whatever has not
+                // by then is not waited for (the vehicle keeps its last command). Late commands'
+                // events are still logged, once.
+                let next_due =
+                    started + Duration::from_secs_f64(world.clock().at(n + 1) / args.rtf);
+                let mut events = Vec::new();
+                let (mut got_uav, mut got_ugv) = (false, false);
+                while !(got_uav && got_ugv) {
+                    tokio::select! {
+                        Some((_, m)) = uav_cmds.recv() => {
+                            uav_sent = uav_sent.max(m.sent);
+                            events.extend(m.command.events);
+                            if m.command.tick <= n {
+                                uav_cmd.action = m.command.action;
+                            }
+                            got_uav |= m.command.tick == n;
+                        }
+                        Some((_, m)) = ugv_cmds.recv() => {
+                            ugv_sent = ugv_sent.max(m.sent);
+                            if m.command.tick <= n {
+                                ugv_cmd = m.command;
+                            }
+                            got_ugv |= m.command.tick == n;
+                        }
+                        Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {
+                            return lost(r, &world);
+                        },
+                        _ = tokio::time::sleep_until(next_due.into()) => break,
+                    }
+                }
+                uav_cmd.events = events;
+            }
+        }
+        let done = world.step(&uav_cmd, &ugv_cmd, sink);
+        if last_progress.elapsed() >= Duration::from_secs(2) {
+            last_progress = Instant::now();
+            eprintln!(
+                "world-sim: t = {:.1} s sim, tick {}, {:.1} s wall",
+                world.clock().now(),
+                world.clock().tick,
+                started.elapsed().as_secs_f64()
+            );
+        }
+        if done {
+            break;
+        }
+    }
+
+    let summary = world.summary();
+    let wall = started.elapsed().as_secs_f64();
+    let code = if summary.status == MissionStatus::Completed {
+        exit::OK
+    } else {
+        exit::MISSION
+    };
+    let end = End {
+        status: summary.status.as_str().to_string(),
+        exit_code: code,
+    };
+    let _ = end_pub
+        .send(world.clock().tick, world.clock().now(), &end)
+        .await;
+    // Acknowledged ends let every process exit knowing the others heard it.
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(2);
+    let (mut a, mut b) = (false, false);
+    while !(a && b) {
+        tokio::select! {
+            Some(_) = uav_acks.recv(), if !a => a = true,
+            Some(_) = ugv_acks.recv(), if !b => b = true,
+            _ = tokio::time::sleep_until(deadline) => break,
+        }
+    }
+    let mut v = summary_json(&summary, wall * 1e3);
+    let map = v.as_object_mut().expect("an object");
+    map.insert("mode".into(), serde_json::json!(args.net.mode.as_str()));
+    map.insert(
+        "rtf".into(),
+        serde_json::json!(if wall > 0.0 {
+            summary.mission_time / wall
+        } else {
+            0.0
+        }),
+    );
+    map.insert(
+        "rejected".into(),
+        serde_json::to_value(bus.rejects()).expect("counts serialize"),
+    );
+    println!("{v}");
+    bus.close().await;
+    code
+}
+
+fn lost(role: Role, world: &World) -> u8 {
+    infra(format!(
+        "{} at t = {:.2} s sim: the mission cannot go on",
+        ShellError::Lost(role),
+        world.clock().now()
+    ))
+}
