@@ -9,6 +9,8 @@ pub fn run(args: &BenchArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
     match &args.which {
         BenchKind::Tsp(a) => bench_tsp(a, out),
         BenchKind::Online(a) => crate::bench_online::run(a, out),
+        BenchKind::Transport(a) => crate::bench_transport::run(a, out),
+        BenchKind::Pong(a) => Ok(crate::bench_transport::pong(a)),
     }
 }
 

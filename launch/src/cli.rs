@@ -118,6 +118,30 @@ pub enum BenchKind {
     Tsp(BenchTspArgs),
     /// Online planner decision cost per tick and in-process engine speed.
     Online(BenchOnlineArgs),
+    /// Zenoh round trip between two processes, lockstep ticks/s of tether run, peak RSS.
+    Transport(BenchTransportArgs),
+    /// The echoing end of `bench transport` (started by it).
+    #[command(hide = true)]
+    Pong(PongArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchTransportArgs {
+    /// Round trips to time (after 100 to warm up).
+    #[arg(long, default_value_t = 5000)]
+    pub pings: u64,
+}
+
+#[derive(Debug, Args)]
+pub struct PongArgs {
+    #[arg(long)]
+    pub mission: String,
+    #[arg(long)]
+    pub listen: Vec<String>,
+    #[arg(long)]
+    pub connect: Vec<String>,
+    #[arg(long)]
+    pub count: u64,
 }
 
 #[derive(Debug, Args)]

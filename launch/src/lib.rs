@@ -6,6 +6,7 @@
 
 mod bench;
 mod bench_online;
+mod bench_transport;
 pub mod check;
 mod cli;
 pub mod engine;

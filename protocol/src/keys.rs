@@ -76,6 +76,14 @@ impl Keys {
     pub fn alive_all(&self) -> String {
         format!("{}/alive/*", self.root)
     }
+    /// Benchmark: the pinger's pings.
+    pub fn bench_ping(&self) -> String {
+        format!("{}/bench/ping", self.root)
+    }
+    /// Benchmark: the ponger's replies.
+    pub fn bench_pong(&self) -> String {
+        format!("{}/bench/pong", self.root)
+    }
     /// Liveliness token of `role` (one per role and mission).
     pub fn alive(&self, role: crate::codec::Role) -> String {
         format!("{}/alive/{}", self.root, role.as_str())

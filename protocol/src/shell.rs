@@ -70,6 +70,24 @@ pub async fn wait_matched(pubs: &[&Pub], timeout: Duration) -> Result<(), ShellE
     Ok(())
 }
 
+/// Peak resident memory of this process in kB (Linux `VmHWM`), if known.
+pub fn peak_rss_kb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+}
+
+/// With `TETHER_REPORT_RSS=1`, prints `peak_rss_kb <role> <kB>` on stderr (for benchmarks).
+pub fn report_rss(role: &str) {
+    if std::env::var("TETHER_REPORT_RSS").as_deref() == Ok("1")
+        && let Some(kb) = peak_rss_kb()
+    {
+        eprintln!("peak_rss_kb {role} {kb}");
+    }
+}
+
 /// Opens the bus, mapping a failure to a message for the user.
 pub async fn open(opts: &crate::bus::NetOptions, role: Role) -> Result<Bus, String> {
     Bus::open(opts, role).await.map_err(|e| e.to_string())
@@ -230,6 +248,7 @@ pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
                 })
                 .await;
                 bus.close().await;
+                report_rss(&format!("{}-agent", role.as_str()));
                 return end.exit_code;
             }
             Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {

@@ -304,6 +304,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     );
     println!("{v}");
     bus.close().await;
+    protocol::shell::report_rss("world-sim");
     code
 }
 
