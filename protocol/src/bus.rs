@@ -47,6 +47,19 @@ pub enum BusError {
     Zenoh(String),
 }
 
+impl BusError {
+    /// The exit code this error calls for: bad input is the user's to fix (2), the rest is
+    /// infrastructure (3).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            BusError::Mission(_) | BusError::Config { .. } | BusError::Endpoint(_) => {
+                crate::exit::USAGE
+            }
+            BusError::Open(_) | BusError::Zenoh(_) => crate::exit::INFRA,
+        }
+    }
+}
+
 fn zerr(e: impl std::fmt::Display) -> BusError {
     BusError::Zenoh(e.to_string())
 }

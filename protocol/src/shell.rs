@@ -88,9 +88,11 @@ pub fn report_rss(role: &str) {
     }
 }
 
-/// Opens the bus, mapping a failure to a message for the user.
-pub async fn open(opts: &crate::bus::NetOptions, role: Role) -> Result<Bus, String> {
-    Bus::open(opts, role).await.map_err(|e| e.to_string())
+/// Opens the bus; a failure comes with its exit code and a message for the user.
+pub async fn open(opts: &crate::bus::NetOptions, role: Role) -> Result<Bus, (u8, String)> {
+    Bus::open(opts, role)
+        .await
+        .map_err(|e| (e.exit_code(), e.to_string()))
 }
 
 use crate::cli::AgentArgs;
@@ -139,7 +141,7 @@ pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
     let role = A::ROLE;
     let bus = match open(&args.net.options(), role).await {
         Ok(b) => b,
-        Err(e) => return agent_fail(role, exit::INFRA, e),
+        Err((code, e)) => return agent_fail(role, code, e),
     };
     let k = bus.keys.clone();
     let setup = async {

@@ -186,3 +186,101 @@ fn a_bad_scenario_is_a_usage_error_before_anything_starts() {
     assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
     assert!(stderr(&r).contains("uav.speed must be positive"));
 }
+
+#[test]
+fn the_role_processes_run_by_hand_with_a_zenoh_config_file() {
+    // What a user does across machines, here on loopback: three processes, own endpoints,
+    // settings from a json5 file, the flags adding the endpoints.
+    let cfg = out_dir().join("zenoh.json5");
+    std::fs::write(
+        &cfg,
+        "{ mode: \"peer\", scouting: { multicast: { enabled: false } } }\n",
+    )
+    .unwrap();
+    let port = || {
+        std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port()
+    };
+    let (pw, pa, pg) = (port(), port(), port());
+    let ep = |p: u16| format!("tcp/127.0.0.1:{p}");
+    let mission = format!("byhand-{}", std::process::id());
+    let log = out_dir().join("byhand.jsonl");
+    let common = |c: &mut Command| {
+        c.current_dir(workspace_root()).args([
+            "--mission",
+            &mission,
+            "--zenoh-config",
+            cfg.to_str().unwrap(),
+        ]);
+    };
+    let mut world = Command::new(BIN);
+    world
+        .args([
+            "world",
+            "scenarios/paper.toml",
+            "--listen",
+            &ep(pw),
+            "--events",
+            log.to_str().unwrap(),
+        ])
+        .stdout(Stdio::piped());
+    common(&mut world);
+    let mut uav = Command::new(BIN);
+    uav.args(["agent", "uav", "--listen", &ep(pa), "--connect", &ep(pw)]);
+    common(&mut uav);
+    let mut ugv = Command::new(BIN);
+    ugv.args([
+        "agent",
+        "ugv",
+        "--listen",
+        &ep(pg),
+        "--connect",
+        &ep(pw),
+        "--connect",
+        &ep(pa),
+    ]);
+    common(&mut ugv);
+    let (w, a, g) = (
+        world.spawn().unwrap(),
+        uav.spawn().unwrap(),
+        ugv.spawn().unwrap(),
+    );
+    let w = w.wait_with_output().unwrap();
+    let (a, g) = (a.wait_with_output().unwrap(), g.wait_with_output().unwrap());
+    assert_eq!(
+        (w.status.code(), a.status.code(), g.status.code()),
+        (Some(0), Some(0), Some(0))
+    );
+    let sim = out_dir().join("byhand_sim.jsonl");
+    assert!(
+        tether(&[
+            "sim",
+            "scenarios/paper.toml",
+            "--events",
+            sim.to_str().unwrap()
+        ])
+        .status
+        .success()
+    );
+    assert!(
+        std::fs::read(&log).unwrap() == std::fs::read(&sim).unwrap(),
+        "the hand-started run's log differs"
+    );
+
+    // A configuration file that cannot be read is the user's error: exit 2, naming it.
+    let o = tether(&[
+        "agent",
+        "uav",
+        "--mission",
+        "x",
+        "--zenoh-config",
+        "no/such.json5",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no/such.json5"), "{}", stderr(&o));
+    let o = tether(&["agent", "ugv", "--mission", "bad/id"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

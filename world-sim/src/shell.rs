@@ -93,7 +93,10 @@ fn infra(msg: impl std::fmt::Display) -> u8 {
 async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) -> u8 {
     let bus = match protocol::shell::open(&args.net.options(), Role::World).await {
         Ok(b) => b,
-        Err(e) => return infra(e),
+        Err((code, e)) => {
+            eprintln!("world-sim: {e}");
+            return code;
+        }
     };
     let k = bus.keys.clone();
     let setup = async {
