@@ -184,20 +184,8 @@ async fn ping(opts: &NetOptions, count: u64) -> Result<Vec<f64>, CliError> {
 
 /// The other end of the ping: echoes `count + 100` pings.
 pub fn pong(args: &PongArgs) -> u8 {
-    let rt = match tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-    {
-        Ok(rt) => rt,
-        Err(_) => return protocol::exit::INFRA,
-    };
-    rt.block_on(async {
-        let opts = NetOptions {
-            mission: args.mission.clone(),
-            listen: args.listen.clone(),
-            connect: args.connect.clone(),
-            zenoh_config: None,
-        };
+    protocol::cli::run_process(async {
+        let opts = args.net.options();
         let Ok(bus) = Bus::open(&opts, Role::Uav).await else {
             return protocol::exit::INFRA;
         };

@@ -134,12 +134,8 @@ pub struct BenchTransportArgs {
 
 #[derive(Debug, Args)]
 pub struct PongArgs {
-    #[arg(long)]
-    pub mission: String,
-    #[arg(long)]
-    pub listen: Vec<String>,
-    #[arg(long)]
-    pub connect: Vec<String>,
+    #[command(flatten)]
+    pub net: protocol::cli::NetArgs,
     #[arg(long)]
     pub count: u64,
 }

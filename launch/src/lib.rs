@@ -24,15 +24,8 @@ use clap::Parser;
 use std::ffi::OsString;
 use std::process::ExitCode;
 
-/// Logs go to stderr, filtered by RUST_LOG (default: warnings; Zenoh's own chatter only on errors).
-pub fn init_tracing() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn,zenoh=error"));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .try_init();
-}
+/// Logs go to stderr, filtered by RUST_LOG (the same set-up as every role process).
+pub use protocol::cli::init_tracing;
 
 /// Parses the arguments, runs the command, and maps the outcome to an exit code.
 pub fn run<I, T>(args: I) -> ExitCode
@@ -62,29 +55,19 @@ where
     }
 }
 
-/// Runs a role process on a multi-thread tokio runtime (Zenoh needs one).
-fn role_runtime(fut: impl std::future::Future<Output = u8>) -> u8 {
-    match tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-    {
-        Ok(rt) => rt.block_on(fut),
-        Err(e) => {
-            eprintln!("tether: cannot start the async runtime: {e}");
-            protocol::exit::INFRA
-        }
-    }
-}
-
 /// Runs one parsed command, writing its output to `out`. Returns the exit code.
 pub fn dispatch(cli: Cli, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     match cli.command {
         Command::Plan(a) => plan_cmd::run(&a, out),
         Command::Sim(a) => sim_cmd::run(&a, out),
         Command::Run(a) => run_cmd::run(&a, out),
-        Command::World(a) => Ok(role_runtime(world_sim::shell::run_role(a))),
-        Command::Agent(cli::AgentKind::Uav(a)) => Ok(role_runtime(uav_agent::shell::run_role(a))),
-        Command::Agent(cli::AgentKind::Ugv(a)) => Ok(role_runtime(ugv_agent::shell::run_role(a))),
+        Command::World(a) => Ok(protocol::cli::run_process(world_sim::shell::run_role(a))),
+        Command::Agent(cli::AgentKind::Uav(a)) => {
+            Ok(protocol::cli::run_process(uav_agent::shell::run_role(a)))
+        }
+        Command::Agent(cli::AgentKind::Ugv(a)) => {
+            Ok(protocol::cli::run_process(ugv_agent::shell::run_role(a)))
+        }
         Command::Check(a) => check::run(&a, out),
         Command::Tsp(a) => tsp_cmd::run(&a, out),
         Command::Bench(b) => bench::run(&b, out),

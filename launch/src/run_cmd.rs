@@ -147,7 +147,13 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         if let Some(s) = procs[0].poll() {
             break s;
         }
-        if let Some(i) = (1..procs.len()).find(|&i| procs[i].poll().is_some()) {
+        // An agent that ends with a mission code (0 or 1) has heard the end and acknowledged
+        // it; only another code or a signal is a death.
+        let died = |p: &mut Proc| {
+            p.poll()
+                .is_some_and(|s| !matches!(s.code(), Some(0) | Some(1)))
+        };
+        if let Some(i) = (1..procs.len()).find(|&i| died(&mut procs[i])) {
             let status = procs[i].status.expect("polled");
             let name = procs[i].name;
             for p in procs.iter_mut() {

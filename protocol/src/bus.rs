@@ -233,11 +233,12 @@ impl Bus {
         *self.rejects.lock().expect("not poisoned")
     }
 
-    /// Closes the session (queued data may be discarded: acknowledge what matters first).
+    /// Closes the session (queued data may be discarded: acknowledge what matters first). A
+    /// close that takes over a second is abandoned: the process is about to exit anyway.
     pub async fn close(self) {
         drop(self.keep);
         drop(self.keep_live);
-        let _ = self.session.close().await;
+        let _ = tokio::time::timeout(std::time::Duration::from_secs(1), self.session.close()).await;
     }
 }
 

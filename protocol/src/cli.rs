@@ -56,3 +56,18 @@ pub fn init_tracing() {
         .with_writer(std::io::stderr)
         .try_init();
 }
+
+/// Runs a role process's future on a multi-thread tokio runtime (Zenoh needs one) and returns
+/// its exit code: the whole `main` of every role binary, and of `tether world` / `tether agent`.
+pub fn run_process(fut: impl std::future::Future<Output = u8>) -> u8 {
+    match tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+    {
+        Ok(rt) => rt.block_on(fut),
+        Err(e) => {
+            eprintln!("cannot start the async runtime: {e}");
+            crate::exit::INFRA
+        }
+    }
+}

@@ -84,7 +84,9 @@ pub fn report_rss(role: &str) {
     if std::env::var("TETHER_REPORT_RSS").as_deref() == Ok("1")
         && let Some(kb) = peak_rss_kb()
     {
-        eprintln!("peak_rss_kb {role} {kb}");
+        // One write, so lines from processes sharing the stream cannot splice together.
+        use std::io::Write;
+        let _ = std::io::stderr().write_all(format!("peak_rss_kb {role} {kb}\n").as_bytes());
     }
 }
 

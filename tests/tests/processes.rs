@@ -8,6 +8,14 @@ use tests::{run_cli, stderr, stdout, workspace_root};
 
 const BIN: &str = env!("CARGO_BIN_EXE_tether-under-test");
 
+/// One multi-process mission at a time: on a 2-core machine, parallel missions would steal the
+/// real-time test's ticks and make it measure the machine rather than the code.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn tether(args: &[&str]) -> std::process::Output {
     run_cli(BIN, args)
 }
@@ -32,6 +40,7 @@ fn scenario(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
 
 #[test]
 fn lockstep_logs_equal_the_in_process_engine_byte_for_byte() {
+    let _serial = serial();
     let random = scenario("random25", |t| {
         let start = t.find("points = [").unwrap();
         let end = t.find("]\n\n[processing]").unwrap() + 2;
@@ -66,6 +75,7 @@ fn lockstep_logs_equal_the_in_process_engine_byte_for_byte() {
 
 #[test]
 fn realtime_mode_completes_and_its_log_checks() {
+    let _serial = serial();
     // Three of the paper's targets at ten times real time: a short mission, 5 ms per tick.
     let short = scenario("short", |t| {
         let start = t.find("points = [").unwrap();
@@ -114,6 +124,7 @@ fn processes_with(needle: &str) -> Vec<u32> {
 
 #[test]
 fn a_killed_child_fails_the_run_fast_and_leaves_no_orphans() {
+    let _serial = serial();
     let mission = format!("killtest-{}", std::process::id());
     let mut run = Command::new(BIN)
         .args([
@@ -181,6 +192,7 @@ fn a_killed_child_fails_the_run_fast_and_leaves_no_orphans() {
 
 #[test]
 fn a_bad_scenario_is_a_usage_error_before_anything_starts() {
+    let _serial = serial();
     let bad = scenario("bad_run", |t| t.replace("speed = 2.0", "speed = -1.0"));
     let r = tether(&["run", bad.to_str().unwrap()]);
     assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
@@ -189,6 +201,7 @@ fn a_bad_scenario_is_a_usage_error_before_anything_starts() {
 
 #[test]
 fn the_role_processes_run_by_hand_with_a_zenoh_config_file() {
+    let _serial = serial();
     // What a user does across machines, here on loopback: three processes, own endpoints,
     // settings from a json5 file, the flags adding the endpoints.
     let cfg = out_dir().join("zenoh.json5");

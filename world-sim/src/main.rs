@@ -16,10 +16,7 @@ struct Cli {
 
 fn main() -> ExitCode {
     protocol::cli::init_tracing();
-    let cli = Cli::parse();
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-        .expect("a tokio runtime");
-    ExitCode::from(rt.block_on(world_sim::shell::run_role(cli.args)))
+    ExitCode::from(protocol::cli::run_process(world_sim::shell::run_role(
+        Cli::parse().args,
+    )))
 }
