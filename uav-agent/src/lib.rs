@@ -7,7 +7,7 @@
 
 pub mod shell;
 
-use planner_core::online::{OnlinePlanner, PlannerEvent, UgvReport};
+use planner_core::online::{OnlinePlanner, UgvReport};
 use planner_core::{Plan, PlanError, SegmentOptions, plan_mission};
 use protocol::{MissionSpec, SiteUpdate, UavCommand, UavObservation, UgvStatus};
 
@@ -58,19 +58,6 @@ impl UavAgent {
         d.new_site.map(|m| SiteUpdate {
             seq: m.seq,
             site: m.site,
-        })
-    }
-
-    /// True when the planner has nothing left to do.
-    pub fn finished(&self) -> bool {
-        self.planner.finished()
-    }
-
-    /// Planner events that ended the mission early (an abort), if the last step produced one.
-    pub fn aborted(command: &UavCommand) -> Option<&str> {
-        command.events.iter().find_map(|e| match e {
-            PlannerEvent::Abort { reason } => Some(reason.as_str()),
-            _ => None,
         })
     }
 }

@@ -97,15 +97,6 @@ impl World {
         self.clock
     }
 
-    /// The hidden costs (for the log's mission_end, and the clairvoyant reference later).
-    pub fn costs(&self) -> &[f64] {
-        self.targets.costs()
-    }
-
-    pub fn ended(&self) -> bool {
-        self.end.is_some()
-    }
-
     /// Logs `mission_start`. Call once before the first tick.
     pub fn start(&mut self, version: &str, sink: &mut dyn EventSink) {
         let p = &self.params;

@@ -189,8 +189,6 @@ pub struct OnlinePlanner {
     dedicated_failures: Vec<u32>,
     /// The current attempt on remaining[0] is a dedicated one.
     dedicated: bool,
-    /// remaining[0] was being processed last tick.
-    processing: bool,
     /// The current segment has been started for this landing.
     segment_open: bool,
     /// The last view said landed.
@@ -234,7 +232,6 @@ impl OnlinePlanner {
             site_seq: 0,
             segment: 0,
             dedicated: false,
-            processing: false,
             segment_open: false,
             was_landed: false,
             ugv,
@@ -257,16 +254,6 @@ impl OnlinePlanner {
         }
     }
 
-    /// The current segment number (1-based; 0 before take-off).
-    pub fn segment(&self) -> u32 {
-        self.segment
-    }
-
-    /// True once every target is processed or given up and the UAV is home.
-    pub fn finished(&self) -> bool {
-        self.finished
-    }
-
     /// Decides the next tick. Events for the log are appended to `events`.
     pub fn decide(&mut self, view: &UavView, events: &mut Vec<PlannerEvent>) -> Decision {
         let mut new_site = None;
@@ -274,7 +261,6 @@ impl OnlinePlanner {
             if self.remaining.front() == Some(&done) && self.after >= 1 {
                 self.remaining.pop_front();
                 self.after -= 1;
-                self.processing = false;
                 self.dedicated = false;
                 self.rebuild_prefix();
             }
@@ -364,7 +350,6 @@ impl OnlinePlanner {
     ) -> UavAction {
         let x = view.position;
         if self.after == 0 {
-            self.processing = false;
             return if (self.site - x).norm() <= AT_POINT_M {
                 UavAction::Land
             } else {
@@ -390,7 +375,6 @@ impl OnlinePlanner {
         let budget = self.ticks.airborne(view.fuel - self.ticks.burn);
         let current = self.path_ticks(view.position);
         if current <= budget {
-            self.processing = true;
             return UavAction::Process { target };
         }
         if budget >= 0 {
@@ -417,7 +401,6 @@ impl OnlinePlanner {
                 self.after = a;
                 self.prefix.truncate(a + 1);
                 *new_site = Some(self.move_site(point, SiteReason::Backtrack, events));
-                self.processing = true;
                 return UavAction::Process { target };
             }
         }
@@ -428,7 +411,6 @@ impl OnlinePlanner {
             self.dedicated_failures[target] += 1;
         }
         self.dedicated = false;
-        self.processing = false;
         self.after = 0;
         if (self.site - view.position).norm() <= AT_POINT_M {
             UavAction::Land
