@@ -26,11 +26,7 @@ pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         None => mission(&scenario, &mut NullSink, &args.scenario)?,
     };
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
-    let mut v = summary_json(&summary, wall_ms);
-    v.as_object_mut().expect("an object").insert(
-        "rejected".into(),
-        serde_json::to_value(protocol::codec::RejectCounts::default()).expect("counts serialize"),
-    );
+    let v = summary_json(&summary, wall_ms, protocol::codec::RejectCounts::default());
     writeln!(out, "{v}")?;
     Ok(if summary.status == MissionStatus::Completed {
         EXIT_OK

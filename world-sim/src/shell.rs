@@ -290,7 +290,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
             _ = tokio::time::sleep_until(deadline) => break,
         }
     }
-    let mut v = summary_json(&summary, wall * 1e3);
+    let mut v = summary_json(&summary, wall * 1e3, bus.rejects());
     let map = v.as_object_mut().expect("an object");
     map.insert("mode".into(), serde_json::json!(args.net.mode.as_str()));
     map.insert(
@@ -300,10 +300,6 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         } else {
             0.0
         }),
-    );
-    map.insert(
-        "rejected".into(),
-        serde_json::to_value(bus.rejects()).expect("counts serialize"),
     );
     println!("{v}");
     bus.close().await;

@@ -80,7 +80,12 @@ impl Counters {
 }
 
 /// The summary object (docs/cli.md lists every key).
-pub fn summary_json(s: &Summary, wall_ms: f64) -> serde_json::Value {
+/// `rejected`: frames dropped off the network, by reason (all zero in-process).
+pub fn summary_json(
+    s: &Summary,
+    wall_ms: f64,
+    rejected: protocol::codec::RejectCounts,
+) -> serde_json::Value {
     let mut v = serde_json::to_value(s).expect("a summary serializes");
     let map = v.as_object_mut().expect("an object");
     map.insert(
@@ -88,5 +93,9 @@ pub fn summary_json(s: &Summary, wall_ms: f64) -> serde_json::Value {
         serde_json::json!((wall_ms * 1000.0).round() / 1000.0),
     );
     map.insert("version".into(), serde_json::json!(protocol::VERSION));
+    map.insert(
+        "rejected".into(),
+        serde_json::to_value(rejected).expect("counts serialize"),
+    );
     v
 }
