@@ -8,6 +8,8 @@
 //!
 //! Units: metres, seconds, fuel units, radians.
 
+#[cfg(test)]
+mod fixtures;
 mod geometry;
 pub mod online;
 mod params;

@@ -288,29 +288,8 @@ fn build_plan(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::{UavParams, UgvParams};
+    use crate::fixtures::paper_like;
     use crate::validate::validate_plan;
-
-    pub(crate) fn paper_like(targets: Vec<Point2<f64>>) -> MissionParams {
-        MissionParams {
-            depot: Point2::new(25.0, 25.0),
-            targets,
-            uav: UavParams {
-                speed: 2.0,
-                fuel_capacity: 50.0,
-                fuel_per_metre: 1.0,
-                refuel_time: 10.0,
-                reserve: 0.0,
-            },
-            ugv: UgvParams {
-                speed: 1.0,
-                turn_rate: 0.4,
-                heading: 0.0,
-            },
-            rendezvous_radius: 0.5,
-            on_abandon: crate::params::AbandonRule::Restart,
-        }
-    }
 
     #[test]
     fn short_tour_needs_no_refuel() {

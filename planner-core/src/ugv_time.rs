@@ -69,11 +69,7 @@ pub fn ugv_time_to_go(ugv: &UgvParams, pose: Pose, goal: Point2<f64>) -> f64 {
 mod tests {
     use super::*;
 
-    const UGV: UgvParams = UgvParams {
-        speed: 1.0,
-        turn_rate: 0.4,
-        heading: 0.0,
-    };
+    const UGV: UgvParams = crate::fixtures::PAPER_UGV;
 
     #[test]
     fn straight_ahead_needs_no_turn() {

@@ -224,35 +224,18 @@ pub fn validate_plan(params: &MissionParams, plan: &Plan) -> Result<(), Vec<Plan
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::{UavParams, UgvParams};
+    use crate::fixtures::paper_like;
     use crate::segment::{SegmentOptions, plan_mission};
 
     fn params() -> MissionParams {
-        MissionParams {
-            depot: Point2::new(25.0, 25.0),
-            targets: vec![
-                Point2::new(5.0, 40.0),
-                Point2::new(12.0, 8.0),
-                Point2::new(40.0, 10.0),
-                Point2::new(44.0, 42.0),
-                Point2::new(25.0, 47.0),
-                Point2::new(3.0, 22.0),
-            ],
-            uav: UavParams {
-                speed: 2.0,
-                fuel_capacity: 50.0,
-                fuel_per_metre: 1.0,
-                refuel_time: 10.0,
-                reserve: 0.0,
-            },
-            ugv: UgvParams {
-                speed: 1.0,
-                turn_rate: 0.4,
-                heading: 0.0,
-            },
-            rendezvous_radius: 0.5,
-            on_abandon: crate::params::AbandonRule::Restart,
-        }
+        paper_like(vec![
+            Point2::new(5.0, 40.0),
+            Point2::new(12.0, 8.0),
+            Point2::new(40.0, 10.0),
+            Point2::new(44.0, 42.0),
+            Point2::new(25.0, 47.0),
+            Point2::new(3.0, 22.0),
+        ])
     }
 
     fn good() -> (MissionParams, Plan) {

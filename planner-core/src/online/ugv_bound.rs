@@ -42,11 +42,7 @@ mod tests {
     use crate::ugv_time::ugv_time_to_go;
     use proptest::prelude::*;
 
-    const UGV: UgvParams = UgvParams {
-        speed: 1.0,
-        turn_rate: 0.4,
-        heading: 0.0,
-    };
+    const UGV: UgvParams = crate::fixtures::PAPER_UGV;
 
     #[test]
     fn fresh_report_equals_time_to_go() {
