@@ -35,6 +35,15 @@ pub fn parse_log(text: &str) -> Result<Vec<LogLine>, String> {
         .collect()
 }
 
+/// Checks a log held in memory as the world emitted it (`VecSink`).
+pub fn check_events(events: Vec<(f64, Event)>) -> Report {
+    let lines: Vec<LogLine> = events
+        .into_iter()
+        .map(|(t, event)| LogLine { t, event })
+        .collect();
+    check_log(&lines)
+}
+
 /// What the checker found.
 #[derive(Debug, Default)]
 pub struct Report {
@@ -510,6 +519,20 @@ impl Walk {
                     None => r.flag("refuel", format!("t={t}: refuel_done while not landed")),
                 }
                 self.refuelled = true;
+            }
+            Event::Fault { fault, link, .. } => {
+                let kinds = ["drop", "outage", "delay", "duplicate", "reorder"];
+                let known_link = protocol::faults::Link::ALL
+                    .iter()
+                    .any(|l| l.as_str() == link);
+                if !kinds.contains(&fault.as_str()) || !known_link {
+                    r.flag(
+                        "structure",
+                        format!(
+                            "t={t}: fault {fault:?} on link {link:?} is not a known kind and link"
+                        ),
+                    );
+                }
             }
             Event::MissionEnd { .. } => self.ended = true,
         }

@@ -27,6 +27,8 @@ pub enum Command {
     /// Run an agent process of a distributed mission.
     #[command(subcommand)]
     Agent(AgentKind),
+    /// The fault matrix: fly a scenario under fault profiles within and beyond its radio bound.
+    Faults(FaultsArgs),
     /// Check an event log against the rules of the mission it records.
     Check(CheckArgs),
     /// Solve a TSPLIB EUC_2D instance and print one JSON line.
@@ -57,6 +59,8 @@ pub struct SimArgs {
     /// Write the event log (JSON Lines, docs/events.md) to this file.
     #[arg(long)]
     pub events: Option<PathBuf>,
+    #[command(flatten)]
+    pub faults: world_sim::FaultArgs,
 }
 
 #[derive(Debug, Subcommand)]
@@ -86,6 +90,25 @@ pub struct RunArgs {
     /// Mission id (default: one unique to this run, so parallel runs never cross).
     #[arg(long)]
     pub mission: Option<String>,
+    #[command(flatten)]
+    pub faults: world_sim::FaultArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct FaultsArgs {
+    /// Scenario file (TOML); its [comms] bound shapes the profiles, its [faults] is a row.
+    pub scenario: PathBuf,
+    /// Missions per profile: the scenario under seeds 1..=N.
+    #[arg(long, default_value_t = 200)]
+    pub seeds: u64,
+    /// Also write the table as CSV to this file.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    #[command(flatten)]
+    pub faults: world_sim::FaultArgs,
 }
 
 #[derive(Debug, Args)]

@@ -2,13 +2,17 @@
 //! as the CPU allows. The same state machines the processes run; only the message passing is a
 //! function call.
 //!
-//! Per tick n: the world hands out observations of t_n; the radio messages sent at tick n-1 are
-//! delivered (so each agent's view of the other is a tick old); the UAV then the UGV decide; the
-//! world applies both commands and the UAV's planner events. Messages sent now arrive at n+1.
+//! Per tick n: the world hands out observations of t_n; the radio messages due at n are
+//! delivered (without faults, those sent at n-1, so each agent's view of the other is a tick
+//! old); the UAV then the UGV decide; the world applies the commands in effect and the UAV's
+//! planner events. Every message passes the fault model (`protocol::links`), exactly as in the
+//! process shells.
 
 use planner_core::PlanError;
 use planner_core::online::UavAction;
-use protocol::{SiteUpdate, UavCommand, UgvStatus};
+use protocol::faults::Link;
+use protocol::links::{AgentLinks, WorldLinks};
+use protocol::{SiteUpdate, UavCommand, UavObservation, UgvCommand, UgvObservation, UgvStatus};
 use std::time::Instant;
 use uav_agent::UavAgent;
 use ugv_agent::UgvAgent;
@@ -19,9 +23,14 @@ pub struct Lockstep {
     world: World,
     uav: UavAgent,
     ugv: UgvAgent,
-    to_ugv: Option<SiteUpdate>,
-    to_uav: Option<UgvStatus>,
+    links: WorldLinks,
+    uav_in: AgentLinks<UavObservation, UgvStatus>,
+    ugv_in: AgentLinks<UgvObservation, SiteUpdate>,
+    sites_sent: u64,
+    statuses_sent: u64,
     command: UavCommand,
+    action: UavAction,
+    ugv_command: UgvCommand,
     done: bool,
 }
 
@@ -34,16 +43,26 @@ impl Lockstep {
         let uav = UavAgent::new(spec.clone(), dt, scenario.seed)?;
         let ugv = UgvAgent::new(&spec, dt);
         world.start(protocol::VERSION, sink);
+        let faults = world.faults().clone();
         Ok(Self {
             world,
             uav,
             ugv,
-            to_ugv: None,
-            to_uav: None,
+            links: WorldLinks::new(&faults, dt),
+            uav_in: AgentLinks::new(&faults, dt, Link::WorldToUav, Link::UgvToUav),
+            ugv_in: AgentLinks::new(&faults, dt, Link::WorldToUgv, Link::UavToUgv),
+            sites_sent: 0,
+            statuses_sent: 0,
             command: UavCommand {
                 tick: 0,
                 action: UavAction::Land,
                 events: Vec::with_capacity(16),
+            },
+            action: UavAction::Land,
+            ugv_command: UgvCommand {
+                tick: 0,
+                rotate: 0.0,
+                drive: 0.0,
             },
             done: false,
         })
@@ -55,27 +74,56 @@ impl Lockstep {
         if self.done {
             return true;
         }
-        let uav_obs = self.world.observe_uav();
-        let ugv_obs = self.world.observe_ugv();
-        if let Some(s) = self.to_uav.take() {
+        let n = self.world.clock().tick;
+        self.links.send_observations(n);
+        let uav_obs = self.uav_in.observe(n, self.world.observe_uav());
+        let ugv_obs = self.ugv_in.observe(n, self.world.observe_ugv());
+        while let Some(s) = self.uav_in.heard(n) {
             self.uav.handle_status(s);
         }
-        if let Some(m) = self.to_ugv.take() {
+        while let Some(m) = self.ugv_in.heard(n) {
             self.ugv.handle_site(m);
         }
-        let site = match decision_ns {
-            Some(samples) => {
-                let start = Instant::now();
-                let site = self.uav.step(&uav_obs, &mut self.command);
-                samples.push(start.elapsed().as_nanos().min(u32::MAX as u128) as u32);
-                site
+        self.command.events.clear();
+        if let Some(obs) = uav_obs {
+            let site = match decision_ns {
+                Some(samples) => {
+                    let start = Instant::now();
+                    let site = self.uav.step(&obs, &mut self.command);
+                    samples.push(start.elapsed().as_nanos().min(u32::MAX as u128) as u32);
+                    site
+                }
+                None => self.uav.step(&obs, &mut self.command),
+            };
+            self.links.uav_command(n, self.command.action);
+            if let Some(m) = site {
+                self.sites_sent += 1;
+                self.ugv_in.hear(self.sites_sent, n, m);
             }
-            None => self.uav.step(&uav_obs, &mut self.command),
-        };
-        let (ugv_command, status) = self.ugv.step(&ugv_obs);
-        self.done = self.world.step(&self.command, &ugv_command, sink);
-        self.to_ugv = site;
-        self.to_uav = Some(status);
+        }
+        if let Some(obs) = ugv_obs {
+            let (cmd, status) = self.ugv.step(&obs);
+            self.links.ugv_command(n, cmd);
+            self.statuses_sent += 1;
+            self.uav_in.hear(self.statuses_sent, n, status);
+        }
+        self.links
+            .radio_sent(n, self.sites_sent, self.statuses_sent);
+        let (action, ugv_command) = self.links.commands(n);
+        if let Some(a) = action {
+            self.action = a;
+        }
+        if let Some(c) = ugv_command {
+            self.ugv_command = c;
+        }
+        self.command.tick = n;
+        self.command.action = self.action;
+        self.done = self.world.step(
+            &self.command,
+            &self.ugv_command,
+            self.links.take_faults(),
+            sink,
+        );
         self.done
     }
 

@@ -12,6 +12,7 @@ mod cli;
 pub mod engine;
 pub mod events_out;
 mod exit;
+pub mod faults_cmd;
 mod plan_cmd;
 mod run_cmd;
 mod sim_cmd;
@@ -69,6 +70,7 @@ pub fn dispatch(cli: Cli, out: &mut dyn std::io::Write) -> Result<u8, CliError> 
             Ok(protocol::cli::run_process(ugv_agent::shell::run_role(a)))
         }
         Command::Check(a) => check::run(&a, out),
+        Command::Faults(a) => faults_cmd::run(&a, out),
         Command::Tsp(a) => tsp_cmd::run(&a, out),
         Command::Bench(b) => bench::run(&b, out),
     }

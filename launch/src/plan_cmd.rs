@@ -14,6 +14,17 @@ pub fn load_scenario(path: &Path, seed: Option<u64>) -> Result<Scenario, CliErro
         .map_err(|e| CliError::Input(e.to_string()))
 }
 
+/// As [`load_scenario`], with the fault flags applied (a bad flag is an input error).
+pub fn load_with_faults(
+    path: &Path,
+    seed: Option<u64>,
+    faults: &world_sim::FaultArgs,
+) -> Result<Scenario, CliError> {
+    let mut s = load_scenario(path, seed)?;
+    faults.apply(&mut s).map_err(CliError::Input)?;
+    Ok(s)
+}
+
 pub fn run(args: &PlanArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     let scenario = load_scenario(&args.scenario, args.seed)?;
     let options = SegmentOptions {

@@ -65,7 +65,7 @@ fn describe(s: ExitStatus) -> String {
 
 pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     // Validate what the user gave here, so a bad scenario is a usage error, not a dead child.
-    crate::plan_cmd::load_scenario(&args.scenario, args.seed)?;
+    crate::plan_cmd::load_with_faults(&args.scenario, args.seed, &args.faults)?;
     if !(args.rtf.is_finite() && args.rtf > 0.0) {
         return Err(CliError::Input(format!(
             "--rtf must be a positive number, got {}",
@@ -108,7 +108,8 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         .arg("world")
         .arg(&args.scenario)
         .args(net(pw, &[]))
-        .args(["--rtf", &args.rtf.to_string()]);
+        .args(["--rtf", &args.rtf.to_string()])
+        .args(args.faults.to_args());
     if let Some(s) = args.seed {
         world_cmd.args(["--seed", &s.to_string()]);
     }

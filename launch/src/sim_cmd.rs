@@ -4,12 +4,12 @@ use crate::cli::SimArgs;
 use crate::engine::run_mission;
 use crate::events_out::JsonlSink;
 use crate::exit::{CliError, EXIT_FAILURE, EXIT_OK};
-use crate::plan_cmd::load_scenario;
+use crate::plan_cmd::load_with_faults;
 use std::time::Instant;
 use world_sim::{MissionStatus, NullSink, Scenario, Summary};
 
 pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
-    let scenario = load_scenario(&args.scenario, args.seed)?;
+    let scenario = load_with_faults(&args.scenario, args.seed, &args.faults)?;
     let start = Instant::now();
     let summary = match &args.events {
         Some(path) => {

@@ -26,5 +26,6 @@ pub fn paper_like(targets: Vec<Point2<f64>>) -> MissionParams {
         ugv: PAPER_UGV,
         rendezvous_radius: 0.5,
         on_abandon: AbandonRule::Restart,
+        comms: Default::default(),
     }
 }

@@ -23,7 +23,10 @@ mod ugv_time;
 mod validate;
 
 pub use geometry::{Pose, normalize_angle};
-pub use params::{AbandonRule, MissionParams, ParamsError, UavParams, UgvParams};
+pub use params::{
+    AbandonRule, CommsParams, DEFAULT_RESEND_PERIOD, MissionParams, ParamsError, UavParams,
+    UgvParams,
+};
 pub use path::TourPath;
 pub use plan::{Plan, Segment};
 pub use rng::SplitMix64;

@@ -88,6 +88,33 @@ pub struct MissionParams {
     /// m; the UAV may land on the UGV only when they are this close.
     pub rendezvous_radius: f64,
     pub on_abandon: AbandonRule,
+    /// The radio link's declared bound (docs/faults.md).
+    #[serde(default)]
+    pub comms: CommsParams,
+}
+
+/// What the operator declares about the UAV <-> UGV radio: public, so the planner can plan
+/// with it. The planner is safe under any fault profile whose worst delivery time stays within
+/// `max_delay` (docs/faults.md).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CommsParams {
+    /// s: the worst time, retransmissions included, for a radio message to arrive beyond the
+    /// next tick. 0: the paper's perfect radio.
+    pub max_delay: f64,
+    /// s between re-sends of a refuel site the UGV has not acknowledged yet.
+    pub resend_period: f64,
+}
+
+/// Default re-send period of unacknowledged refuel sites, s.
+pub const DEFAULT_RESEND_PERIOD: f64 = 0.25;
+
+impl Default for CommsParams {
+    fn default() -> Self {
+        Self {
+            max_delay: 0.0,
+            resend_period: DEFAULT_RESEND_PERIOD,
+        }
+    }
 }
 
 /// A parameter set the planner cannot work with. The scenario loader reports these with file
@@ -123,11 +150,18 @@ impl MissionParams {
             ("uav.refuel_time", self.uav.refuel_time),
             ("uav.reserve", self.uav.reserve),
             ("rendezvous_radius", self.rendezvous_radius),
+            ("comms.max_delay", self.comms.max_delay),
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(ParamsError::Negative { field, value });
             }
+        }
+        if !(self.comms.resend_period.is_finite() && self.comms.resend_period > 0.0) {
+            return Err(ParamsError::NotPositive {
+                field: "comms.resend_period",
+                value: self.comms.resend_period,
+            });
         }
         if !self.ugv.heading.is_finite() {
             return Err(ParamsError::NotPositive {

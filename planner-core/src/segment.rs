@@ -42,14 +42,16 @@ pub enum PlanError {
     #[error(
         "the UGV needs {quarter_turn:.2} s for a quarter turn and the UAV's endurance is \
          {endurance:.2} s: online replanning needs the quarter turn plus {ticks} ticks \
-         ({margin:.2} s) within one tank, so that after every refuel some site ahead stays \
-         reachable; raise ugv.turn_rate or uav.fuel_capacity, or lower sim.dt"
+         ({margin:.2} s) plus the radio's max_delay ({max_delay:.2} s) within one tank, so that \
+         after every refuel some site ahead stays reachable; raise ugv.turn_rate or \
+         uav.fuel_capacity, or lower sim.dt or comms.max_delay"
     )]
     TooSlowToTurn {
         quarter_turn: f64,
         endurance: f64,
         ticks: u32,
         margin: f64,
+        max_delay: f64,
     },
 }
 

@@ -68,6 +68,15 @@ pub enum Event {
         ugv: UgvSpecLog,
         rendezvous_radius: f64,
         on_abandon: String,
+        /// s, the radio's declared bound (`comms.max_delay`).
+        #[serde(default)]
+        max_delay: f64,
+        /// s between re-sends of unacknowledged sites.
+        #[serde(default = "default_resend")]
+        resend_period: f64,
+        /// The injected faults' profile, when there is one.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        faults: Option<Box<crate::faults::FaultProfile>>,
     },
     Plan {
         segments: Vec<PlanSegment>,
@@ -113,11 +122,35 @@ pub enum Event {
         y: f64,
     },
     RefuelDone,
+    /// A fault the fault model injected into message `seq` on `link` (docs/faults.md).
+    Fault {
+        fault: String,
+        link: String,
+        seq: u64,
+        /// s the message (or its copy) arrives later than it would have.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        delay: Option<f64>,
+    },
     MissionEnd {
         status: String,
         reason: String,
         costs: Vec<f64>,
     },
+}
+
+fn default_resend() -> f64 {
+    planner_core::DEFAULT_RESEND_PERIOD
+}
+
+impl From<crate::faults::Injected> for Event {
+    fn from(i: crate::faults::Injected) -> Self {
+        Event::Fault {
+            fault: i.kind.as_str().to_string(),
+            link: i.link.as_str().to_string(),
+            seq: i.seq,
+            delay: i.delay,
+        }
+    }
 }
 
 impl Event {
@@ -136,6 +169,7 @@ impl Event {
             Event::TargetUnserviceable { .. } => "target_unserviceable",
             Event::RefuelStart { .. } => "refuel_start",
             Event::RefuelDone => "refuel_done",
+            Event::Fault { .. } => "fault",
             Event::MissionEnd { .. } => "mission_end",
         }
     }

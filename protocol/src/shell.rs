@@ -100,24 +100,28 @@ pub async fn open(opts: &crate::bus::NetOptions, role: Role) -> Result<Bus, (u8,
 use crate::cli::AgentArgs;
 use crate::codec::Header;
 use crate::exit;
+use crate::faults::Link;
 use crate::keys::Keys;
+use crate::links::AgentLinks;
 use crate::wire::{Ack, End, Mode, SpecMsg, spec_hash};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-use std::collections::VecDeque;
 
 /// What an agent process needs from its state machine: the rest of the loop is shared.
 pub trait AgentCore: Sized {
     /// The world's per-tick message to this agent.
-    type Obs: DeserializeOwned + Send + 'static;
+    type Obs: DeserializeOwned + Clone + Send + 'static;
     /// What the other agent sends this one.
-    type PeerIn: DeserializeOwned + Send + 'static;
+    type PeerIn: DeserializeOwned + Clone + Send + 'static;
     /// What this agent sends the other one.
     type PeerOut: Serialize;
     /// The command sent back to the world.
     type Cmd: Serialize;
     const ROLE: Role;
     const PEER: Role;
+    /// The fault model's links into this agent: the world's, and the other agent's.
+    const OBS_LINK: Link;
+    const PEER_LINK: Link;
     fn obs_key(keys: &Keys) -> String;
     fn cmd_key(keys: &Keys) -> String;
     fn peer_in_key(keys: &Keys) -> String;
@@ -213,20 +217,27 @@ pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
         Ok(c) => c,
         Err(e) => return agent_fail(role, exit::USAGE, e),
     };
-    let mut inbox = Inbox::new(peer_in);
+    let links = AgentLinks::new(&spec.faults, spec.dt, A::OBS_LINK, A::PEER_LINK);
+    let mut inbox = Inbox::new(peer_in, links);
     loop {
         tokio::select! {
             Some((_, obs)) = obs_rx.recv() => {
                 let n = A::tick(&obs);
+                let expected = A::peer_expected(&obs);
+                // The fault model may lose or delay this observation: then there is nothing
+                // new to act on, and the agent sends nothing this tick (the world knows).
+                let Some(obs) = inbox.links.observe(n, obs) else {
+                    continue;
+                };
                 match spec.mode {
                     Mode::Lockstep => {
-                        if let Err(e) = inbox.fill_to(A::peer_expected(&obs), &mut peers).await {
+                        if let Err(e) = inbox.fill_to(expected, &mut peers).await {
                             return agent_fail(role, exit::INFRA, e);
                         }
                     }
                     Mode::Realtime => inbox.drain(),
                 }
-                for m in inbox.take_before(n) {
+                while let Some(m) = inbox.links.heard(n) {
                     core.handle_peer(m);
                 }
                 let out = core.step(&obs);
@@ -256,26 +267,37 @@ pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
                 return end.exit_code;
             }
             Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {
-                return agent_fail(role, exit::INFRA, ShellError::Lost(r));
+                // In real time the other agent may die and be restarted; the mission goes on
+                // (the planner's bounds cover its silence). Without the world nothing can.
+                if r == Role::World || spec.mode == Mode::Lockstep {
+                    return agent_fail(role, exit::INFRA, ShellError::Lost(r));
+                }
+                eprintln!("{}-agent: lost the {} process; going on", role.as_str(), r.as_str());
             },
         }
     }
 }
 
-/// Messages from the other agent, held until the tick that may use them.
-struct Inbox<T> {
+/// Messages from the other agent, handed to the fault model as they arrive, which holds them
+/// until the tick they are delivered at.
+struct Inbox<O, T> {
     rx: UnboundedReceiver<(Header, T)>,
-    pending: VecDeque<(Header, T)>,
+    links: AgentLinks<O, T>,
     received: u64,
 }
 
-impl<T> Inbox<T> {
-    fn new(rx: UnboundedReceiver<(Header, T)>) -> Self {
+impl<O: Clone, T: Clone> Inbox<O, T> {
+    fn new(rx: UnboundedReceiver<(Header, T)>, links: AgentLinks<O, T>) -> Self {
         Self {
             rx,
-            pending: VecDeque::new(),
+            links,
             received: 0,
         }
+    }
+
+    fn arrived(&mut self, (h, m): (Header, T)) {
+        self.received += 1;
+        self.links.hear(h.seq, h.tick, m);
     }
 
     /// Waits until `expected` messages have arrived (the lockstep barrier).
@@ -286,10 +308,7 @@ impl<T> Inbox<T> {
     ) -> Result<(), ShellError> {
         while self.received < expected {
             tokio::select! {
-                Some(m) = self.rx.recv() => {
-                    self.received += 1;
-                    self.pending.push_back(m);
-                }
+                Some(m) = self.rx.recv() => self.arrived(m),
                 Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {
                     return Err(ShellError::Lost(r));
                 },
@@ -301,17 +320,7 @@ impl<T> Inbox<T> {
     /// Takes whatever has arrived (real time: no barrier).
     fn drain(&mut self) {
         while let Ok(m) = self.rx.try_recv() {
-            self.received += 1;
-            self.pending.push_back(m);
+            self.arrived(m);
         }
-    }
-
-    /// The held messages sent before tick `n`, in order.
-    fn take_before(&mut self, n: u64) -> Vec<T> {
-        let mut out = Vec::new();
-        while self.pending.front().is_some_and(|(h, _)| h.tick < n) {
-            out.push(self.pending.pop_front().expect("checked").1);
-        }
-        out
     }
 }

@@ -42,6 +42,8 @@ pub struct SpecMsg {
     /// The world's build version; agents of another build refuse to fly.
     pub version: String,
     pub mode: Mode,
+    /// The fault model every receiver applies (its seed resolved).
+    pub faults: crate::faults::FaultProfile,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,12 +1,14 @@
 //! Property test over random missions: 1-100 targets, fuel capacity 50-500, UGV/UAV speed ratio
 //! 0.2-1.0, processing costs from 0 up to a large share of the tank, restart and resume, several
-//! tick lengths, with and without a fuel reserve. Every mission's log passes `tether check`'s rules and no mission runs dry.
+//! tick lengths, with and without a fuel reserve. Every mission's log passes `tether check`'s
+//! rules and no mission runs dry — also when the radio is late, lossy, doubling and reordering,
+//! as long as the faults stay within the declared bound the planner plans with.
 
-use launch::check::check_log;
+use launch::check::check_events;
 use launch::engine::run_mission;
-use planner_core::{AbandonRule, MissionParams, Point2, UavParams, UgvParams};
+use planner_core::{AbandonRule, CommsParams, MissionParams, Point2, UavParams, UgvParams};
 use proptest::prelude::*;
-use protocol::LogLine;
+use protocol::faults::{FaultProfile, Link, Outage};
 use world_sim::{Area, ProcessingModel, Scenario, SimParams, VecSink};
 
 #[derive(Debug, Clone)]
@@ -74,12 +76,14 @@ fn scenario() -> impl Strategy<Value = Case> {
                         } else {
                             AbandonRule::Restart
                         },
+                        comms: Default::default(),
                     },
                     processing: ProcessingModel::Fixed { values },
                     sim: SimParams {
                         dt,
                         max_time: 2.0e5,
                     },
+                    faults: FaultProfile::default(),
                 })
             },
         )
@@ -107,14 +111,79 @@ fn fly(case: &Case) -> Result<(), TestCaseError> {
         "{:?}",
         summary
     );
-    let lines: Vec<LogLine> = sink
-        .0
-        .into_iter()
-        .map(|(t, event)| LogLine { t, event })
-        .collect();
-    let report = check_log(&lines);
+    let report = check_events(sink.0);
     prop_assert!(report.ok(), "{:?}\n{:?}", report.violations, summary);
     Ok(())
+}
+
+/// A mission of [`scenario`] over a radio with a declared bound, and faults within it: the
+/// bound's time is split at random between delay, reordering, bursts of drops and an outage.
+fn faulty() -> impl Strategy<Value = Case> {
+    (
+        scenario(),
+        (0.05..2.0f64, 0.05..0.5f64),
+        (0.0..1.0f64, 0.0..1.0f64, 0.0..1.0f64, 0.0..1.0f64),
+        (
+            0.0..0.5f64,
+            0.0..0.3f64,
+            0.0..0.3f64,
+            any::<u64>(),
+            0.0..300.0f64,
+        ),
+    )
+        .prop_map(
+            |(Case(mut s), (max_delay, resend), (a, b, c, d), (drop, dup, reorder, seed, at))| {
+                let dt = s.sim.dt;
+                let comms = CommsParams {
+                    max_delay,
+                    resend_period: resend,
+                };
+                // Shares of the bound in whole ticks, so the rounding cannot push it over.
+                let ticks = (max_delay / dt).floor();
+                let total = a + b + c + d + 1e-9;
+                let share = |x: f64| ((x / total) * ticks).floor() * dt;
+                let resend_ticks = (resend / dt).ceil().max(1.0);
+                let burst = (share(c) / dt / resend_ticks).floor() as u32;
+                let outage = (share(d) / dt - resend_ticks).floor().max(0.0) * dt;
+                s.params.comms = comms;
+                s.faults = FaultProfile {
+                    links: vec![Link::UavToUgv, Link::UgvToUav],
+                    delay_min: 0.0,
+                    delay_max: share(a),
+                    drop: if burst > 0 { drop } else { 0.0 },
+                    burst: Some(burst),
+                    duplicate: dup,
+                    reorder: if share(b) > 0.0 { reorder } else { 0.0 },
+                    reorder_delay: share(b),
+                    outages: if outage > 0.0 {
+                        vec![Outage {
+                            link: if seed % 2 == 0 {
+                                Link::UavToUgv
+                            } else {
+                                Link::UgvToUav
+                            },
+                            from: at,
+                            to: at + outage,
+                        }]
+                    } else {
+                        Vec::new()
+                    },
+                    seed: Some(seed),
+                };
+                Case(s)
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 600, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0xFA17), ..ProptestConfig::default() })]
+
+    #[test]
+    fn faults_within_the_bound_never_cost_a_mission(case in faulty()) {
+        let (s, dt) = (&case.0, case.0.sim.dt);
+        prop_assert!(s.faults.within_bound(&s.params.comms, dt), "{:?}", s.faults);
+        fly(&case)?;
+    }
 }
 
 proptest! {

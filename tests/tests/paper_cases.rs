@@ -56,6 +56,7 @@ fn mission(targets: &[(f64, f64)], costs: &[f64], ugv_speed: f64, rule: AbandonR
             },
             rendezvous_radius: 0.5,
             on_abandon: rule,
+            comms: Default::default(),
         },
         processing: ProcessingModel::Fixed {
             values: costs.to_vec(),
@@ -64,6 +65,7 @@ fn mission(targets: &[(f64, f64)], costs: &[f64], ugv_speed: f64, rule: AbandonR
             dt: 0.05,
             max_time: 3600.0,
         },
+        faults: Default::default(),
     };
     let mut sink = VecSink::default();
     let summary = run_mission(&scenario, &mut sink).expect("plannable");

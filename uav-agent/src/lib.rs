@@ -3,7 +3,8 @@
 //! [`UavAgent`] runs Phase 1 once at start, then the online planner (planner-core) every tick:
 //! fed its own observation and the UGV's status messages, it returns the command for the world
 //! (with the planner's events for the log) and, when the refuel site moves, the site update for
-//! the UGV. It adds no planning of its own.
+//! the UGV. It adds no planning of its own. It re-sends the current site every
+//! `comms.resend_period` until the UGV's status acknowledges it, since a radio may lose it.
 
 pub mod shell;
 
@@ -16,6 +17,8 @@ use protocol::{MissionSpec, SiteUpdate, UavCommand, UavObservation, UgvStatus};
 pub struct UavAgent {
     planner: OnlinePlanner,
     phase1: Plan,
+    /// Tick of the last send of the current site.
+    last_send: Option<u64>,
 }
 
 impl UavAgent {
@@ -32,6 +35,7 @@ impl UavAgent {
         Ok(Self {
             planner: OnlinePlanner::new(spec, phase1.clone(), dt),
             phase1,
+            last_send: None,
         })
     }
 
@@ -45,17 +49,27 @@ impl UavAgent {
         self.planner.observe_ugv(UgvReport {
             tick: status.tick,
             pose: status.pose,
+            site_seq: status.site_seq,
+            goal: status.goal,
         });
     }
 
     /// One tick. Fills `command` (its event list is reused, so a tick allocates nothing once it
-    /// has grown) and returns the site update to send to the UGV, if the site moved.
+    /// has grown) and returns the site update to send to the UGV: a new site, or the current one
+    /// again when the UGV has not acknowledged it for a re-send period.
     pub fn step(&mut self, obs: &UavObservation, command: &mut UavCommand) -> Option<SiteUpdate> {
         command.events.clear();
         let d = self.planner.decide(obs, &mut command.events);
         command.tick = obs.tick;
         command.action = d.action;
-        d.new_site.map(|m| SiteUpdate {
+        let resend = self.planner.resend_ticks() as u64;
+        let due = !self.planner.acked()
+            && self
+                .last_send
+                .is_none_or(|t| obs.tick >= t.saturating_add(resend));
+        let m = d.new_site.or(due.then(|| self.planner.site()))?;
+        self.last_send = Some(obs.tick);
+        Some(SiteUpdate {
             seq: m.seq,
             site: m.site,
         })

@@ -3,6 +3,7 @@
 use crate::UavAgent;
 use planner_core::online::UavAction;
 use protocol::codec::Role;
+use protocol::faults::Link;
 use protocol::keys::Keys;
 use protocol::shell::AgentCore;
 use protocol::wire::{FromUav, SpecMsg, ToUav};
@@ -20,6 +21,8 @@ impl AgentCore for UavCore {
     type PeerOut = SiteUpdate;
     type Cmd = FromUav;
     const ROLE: Role = Role::Uav;
+    const OBS_LINK: Link = Link::WorldToUav;
+    const PEER_LINK: Link = Link::UgvToUav;
     const PEER: Role = Role::Ugv;
 
     fn obs_key(k: &Keys) -> String {

@@ -2,6 +2,7 @@
 
 use crate::UgvAgent;
 use protocol::codec::Role;
+use protocol::faults::Link;
 use protocol::keys::Keys;
 use protocol::shell::AgentCore;
 use protocol::wire::{FromUgv, SpecMsg, ToUgv};
@@ -19,6 +20,8 @@ impl AgentCore for UgvCore {
     type PeerOut = UgvStatus;
     type Cmd = FromUgv;
     const ROLE: Role = Role::Ugv;
+    const OBS_LINK: Link = Link::WorldToUgv;
+    const PEER_LINK: Link = Link::UavToUgv;
     const PEER: Role = Role::Uav;
 
     fn obs_key(k: &Keys) -> String {

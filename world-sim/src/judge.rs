@@ -60,6 +60,14 @@ pub fn timeout(now: f64, max_time: f64) -> Option<Verdict> {
     })
 }
 
+/// A process the mission needs is gone (its shell saw it die).
+pub fn lost(what: &str) -> Verdict {
+    Verdict {
+        status: MissionStatus::Failed,
+        reason: what.to_string(),
+    }
+}
+
 /// The UAV's planner found no safe way on.
 pub fn abort(reason: &str) -> Verdict {
     Verdict {
@@ -91,6 +99,7 @@ mod tests {
             },
             rendezvous_radius: 0.5,
             on_abandon: AbandonRule::Restart,
+            comms: Default::default(),
         }
     }
 

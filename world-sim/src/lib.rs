@@ -12,6 +12,7 @@
 //! business).
 
 mod clock;
+pub mod fault_args;
 mod judge;
 mod physics;
 mod rng;
@@ -23,6 +24,7 @@ mod targets;
 mod world;
 
 pub use clock::Clock;
+pub use fault_args::FaultArgs;
 pub use judge::Verdict;
 pub use rng::{Stream, stream_rng, unit_f64};
 pub use scenario::{Area, OnAbandon, ProcessingModel, Scenario, ScenarioError, SimParams};

@@ -7,7 +7,8 @@
 
 use crate::rng::{Stream, stream_rng, unit_f64};
 use nalgebra::Point2;
-use planner_core::{MissionParams, UavParams, UgvParams};
+use planner_core::{CommsParams, MissionParams, UavParams, UgvParams};
+use protocol::faults::{FaultProfile, Link, Outage};
 use serde::Deserialize;
 use std::fmt;
 use std::ops::Range;
@@ -54,6 +55,8 @@ pub struct Scenario {
     pub params: MissionParams,
     pub processing: ProcessingModel,
     pub sim: SimParams,
+    /// The faults injected into the messages (none by default; docs/faults.md).
+    pub faults: FaultProfile,
 }
 
 /// A scenario that cannot be used, with where the problem is.
@@ -97,6 +100,45 @@ struct Raw {
     targets: Spanned<RawTargets>,
     processing: Spanned<RawProcessing>,
     sim: RawSim,
+    comms: Option<RawComms>,
+    faults: Option<Spanned<RawFaults>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawComms {
+    max_delay: Option<Spanned<f64>>,
+    resend_period: Option<Spanned<f64>>,
+}
+
+/// A delay: fixed seconds, or a uniform `[min, max]`.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawDelay {
+    Fixed(f64),
+    Range([f64; 2]),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFaults {
+    links: Option<Spanned<Vec<Spanned<String>>>>,
+    delay: Option<Spanned<RawDelay>>,
+    drop: Option<Spanned<f64>>,
+    burst: Option<Spanned<u32>>,
+    duplicate: Option<Spanned<f64>>,
+    reorder: Option<Spanned<f64>>,
+    reorder_delay: Option<Spanned<f64>>,
+    seed: Option<u64>,
+    outage: Option<Vec<Spanned<RawOutage>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOutage {
+    link: Spanned<String>,
+    from: Spanned<f64>,
+    to: Spanned<f64>,
 }
 
 #[derive(Deserialize)]
@@ -330,6 +372,12 @@ impl Scenario {
             ));
         }
 
+        let comms = read_comms(&cx, raw.comms.as_ref())?;
+        let faults = match &raw.faults {
+            Some(f) => read_faults(&cx, f)?,
+            None => FaultProfile::default(),
+        };
+
         Ok(Scenario {
             name,
             seed,
@@ -341,9 +389,11 @@ impl Scenario {
                 ugv,
                 rendezvous_radius,
                 on_abandon,
+                comms,
             },
             processing,
             sim: SimParams { dt, max_time },
+            faults,
         })
     }
 
@@ -362,6 +412,107 @@ impl Scenario {
             ProcessingModel::Fixed { values } => values.clone(),
         }
     }
+}
+
+fn read_comms(cx: &Ctx<'_>, raw: Option<&RawComms>) -> Result<CommsParams, ScenarioError> {
+    let mut c = CommsParams::default();
+    let Some(raw) = raw else {
+        return Ok(c);
+    };
+    if let Some(v) = &raw.max_delay {
+        c.max_delay = cx.non_negative("comms.max_delay", v)?;
+    }
+    if let Some(v) = &raw.resend_period {
+        c.resend_period = cx.positive("comms.resend_period", v)?;
+    }
+    Ok(c)
+}
+
+fn probability(cx: &Ctx<'_>, field: &str, v: &Spanned<f64>) -> Result<f64, ScenarioError> {
+    let p = cx.finite(field, v)?;
+    if (0.0..=1.0).contains(&p) {
+        Ok(p)
+    } else {
+        Err(cx.err(
+            Some(v.span()),
+            format!("{field} must be a probability in [0, 1], got {p}"),
+        ))
+    }
+}
+
+fn read_faults(cx: &Ctx<'_>, raw: &Spanned<RawFaults>) -> Result<FaultProfile, ScenarioError> {
+    let f = raw.get_ref();
+    let mut p = FaultProfile::default();
+    if let Some(links) = &f.links {
+        p.links.clear();
+        for l in links.get_ref() {
+            let group = Link::parse_group(l.get_ref())
+                .map_err(|e| cx.err(Some(l.span()), format!("faults.links: {e}")))?;
+            for g in group {
+                if !p.links.contains(&g) {
+                    p.links.push(g);
+                }
+            }
+        }
+    }
+    if let Some(d) = &f.delay {
+        let (lo, hi) = match d.get_ref() {
+            RawDelay::Fixed(x) => (*x, *x),
+            RawDelay::Range([a, b]) => (*a, *b),
+        };
+        if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
+            return Err(cx.err(
+                Some(d.span()),
+                format!("faults.delay must be seconds >= 0, or [min, max] with 0 <= min <= max; got [{lo}, {hi}]"),
+            ));
+        }
+        (p.delay_min, p.delay_max) = (lo, hi);
+    }
+    if let Some(v) = &f.drop {
+        p.drop = probability(cx, "faults.drop", v)?;
+    }
+    p.burst = f.burst.as_ref().map(|b| *b.get_ref());
+    if let Some(v) = &f.duplicate {
+        p.duplicate = probability(cx, "faults.duplicate", v)?;
+    }
+    if let Some(v) = &f.reorder {
+        p.reorder = probability(cx, "faults.reorder", v)?;
+    }
+    if let Some(v) = &f.reorder_delay {
+        p.reorder_delay = cx.non_negative("faults.reorder_delay", v)?;
+    }
+    if p.reorder > 0.0 && p.reorder_delay == 0.0 {
+        let at = f.reorder.as_ref().map(|r| r.span());
+        return Err(cx.err(
+            at,
+            "faults.reorder needs faults.reorder_delay > 0 (how long a message is held back)",
+        ));
+    }
+    p.seed = f.seed;
+    for o in f.outage.iter().flatten() {
+        let r = o.get_ref();
+        let link = match Link::parse_group(r.link.get_ref()) {
+            Ok(v) if v.len() == 1 => v[0],
+            Ok(_) => {
+                return Err(cx.err(
+                    Some(r.link.span()),
+                    "faults.outage.link must name one link, not a group",
+                ));
+            }
+            Err(e) => return Err(cx.err(Some(r.link.span()), format!("faults.outage: {e}"))),
+        };
+        let from = cx.non_negative("faults.outage.from", &r.from)?;
+        let to = cx.finite("faults.outage.to", &r.to)?;
+        if to <= from {
+            return Err(cx.err(
+                Some(r.to.span()),
+                format!("faults.outage.to ({to} s) must be after from ({from} s)"),
+            ));
+        }
+        p.outages.push(Outage { link, from, to });
+    }
+    p.check().map_err(|e| cx.err(Some(raw.span()), e.0))?;
+    Ok(p)
 }
 
 fn read_targets(
@@ -497,7 +648,7 @@ fn read_processing(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     pub const EXAMPLE: &str = r#"

@@ -14,7 +14,8 @@ use protocol::bus::PeerEvent;
 use protocol::cli::NetArgs;
 use protocol::codec::Role;
 use protocol::exit;
-use protocol::shell::{ShellError, wait_for_peers, wait_matched};
+use protocol::links::WorldLinks;
+use protocol::shell::{wait_for_peers, wait_matched};
 use protocol::wire::{Ack, End, FromUav, FromUgv, Mode, SpecMsg, ToUav, ToUgv, spec_hash};
 use protocol::{UavCommand, UgvCommand};
 use std::path::PathBuf;
@@ -36,6 +37,8 @@ pub struct WorldArgs {
     /// Real-time factor in realtime mode (1 = real time).
     #[arg(long, default_value_t = 1.0)]
     pub rtf: f64,
+    #[command(flatten)]
+    pub faults: crate::FaultArgs,
     /// Seconds to wait for the agents to appear.
     #[arg(long, default_value_t = 30.0)]
     pub join_timeout: f64,
@@ -52,7 +55,7 @@ pub async fn run_role(args: WorldArgs) -> u8 {
             ));
         }
     };
-    let scenario = match Scenario::from_toml_str_seeded(
+    let mut scenario = match Scenario::from_toml_str_seeded(
         &text,
         &args.scenario.display().to_string(),
         args.seed,
@@ -60,6 +63,9 @@ pub async fn run_role(args: WorldArgs) -> u8 {
         Ok(s) => s,
         Err(e) => return usage(e.to_string()),
     };
+    if let Err(e) = args.faults.apply(&mut scenario) {
+        return usage(e);
+    }
     if !(args.rtf.is_finite() && args.rtf > 0.0) {
         return usage(format!("--rtf must be a positive number, got {}", args.rtf));
     }
@@ -145,11 +151,13 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         seed: scenario.seed,
         version: protocol::VERSION.to_string(),
         mode: args.net.mode,
+        faults: world.faults().clone(),
     };
     if let Err(e) = spec_pub.send(0, 0.0, &msg).await {
         return infra(e);
     }
     world.start(protocol::VERSION, sink);
+    let mut links = WorldLinks::new(world.faults(), scenario.sim.dt);
     let started = Instant::now();
     let mut last_progress = Instant::now();
     let mut uav_sent = 0u64;
@@ -159,11 +167,14 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         action: UavAction::Land,
         events: Vec::new(),
     };
-    let mut ugv_cmd = UgvCommand {
+    let still = UgvCommand {
         tick: 0,
         rotate: 0.0,
         drive: 0.0,
     };
+    let mut ugv_cmd = still;
+    // Real time only: the UGV agent may die and be restarted; its vehicle holds still meanwhile.
+    let mut ugv_alive = true;
     loop {
         let n = world.clock().tick;
         let t = world.clock().now();
@@ -196,26 +207,34 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         if let Err(e) = sends.await {
             return infra(e);
         }
+        let stepping = links.send_observations(n);
+        uav_cmd.events.clear();
+        let mut gone = None;
         match args.net.mode {
             Mode::Lockstep => {
-                let (mut got_uav, mut got_ugv) = (false, false);
+                // Wait for the commands of the agents that act this tick (the fault model may
+                // have kept an observation from one: it then sends nothing).
+                let (mut got_uav, mut got_ugv) = (!stepping.uav, !stepping.ugv);
                 while !(got_uav && got_ugv) {
                     tokio::select! {
-                        Some((_, m)) = uav_cmds.recv() => if m.command.tick == n {
+                        Some((h, m)) = uav_cmds.recv() => if h.tick == n {
                             uav_sent = m.sent;
-                            uav_cmd = m.command;
+                            links.uav_command(n, m.command.action);
+                            uav_cmd.events = m.command.events;
                             got_uav = true;
                         },
-                        Some((_, m)) = ugv_cmds.recv() => if m.command.tick == n {
+                        Some((h, m)) = ugv_cmds.recv() => if h.tick == n {
                             ugv_sent = m.sent;
-                            ugv_cmd = m.command;
+                            links.ugv_command(n, m.command);
                             got_ugv = true;
                         },
                         Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {
-                            return lost(r, &world);
+                            gone = Some(r);
+                            break;
                         },
                     }
                 }
+                links.radio_sent(n, uav_sent, ugv_sent);
             }
             Mode::Realtime => {
                 // This tick's commands may arrive until the next tick is due; whatever has not
@@ -223,35 +242,77 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
                 // events are still logged, once.
                 let next_due =
                     started + Duration::from_secs_f64(world.clock().at(n + 1) / args.rtf);
-                let mut events = Vec::new();
-                let (mut got_uav, mut got_ugv) = (false, false);
+                let (mut got_uav, mut got_ugv) = (!stepping.uav, !stepping.ugv || !ugv_alive);
                 while !(got_uav && got_ugv) {
                     tokio::select! {
-                        Some((_, m)) = uav_cmds.recv() => {
+                        Some((h, m)) = uav_cmds.recv() => {
+                            let sent = h.tick.min(n);
                             uav_sent = uav_sent.max(m.sent);
-                            events.extend(m.command.events);
-                            if m.command.tick <= n {
-                                uav_cmd.action = m.command.action;
-                            }
-                            got_uav |= m.command.tick == n;
+                            links.uav_command(sent, m.command.action);
+                            uav_cmd.events.extend(m.command.events);
+                            links.radio_sent(sent, uav_sent, ugv_sent);
+                            got_uav |= h.tick == n;
                         }
-                        Some((_, m)) = ugv_cmds.recv() => {
+                        Some((h, m)) = ugv_cmds.recv(), if ugv_alive => {
+                            let sent = h.tick.min(n);
                             ugv_sent = ugv_sent.max(m.sent);
-                            if m.command.tick <= n {
-                                ugv_cmd = m.command;
-                            }
-                            got_ugv |= m.command.tick == n;
+                            links.ugv_command(sent, m.command);
+                            links.radio_sent(sent, uav_sent, ugv_sent);
+                            got_ugv |= h.tick == n;
                         }
-                        Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {
-                            return lost(r, &world);
+                        Some(ev) = peers.recv() => match ev {
+                            PeerEvent::Lost(Role::Ugv) => {
+                                eprintln!(
+                                    "world-sim: lost the ugv-agent at t = {:.2} s sim; the UGV holds still until one joins",
+                                    world.clock().now()
+                                );
+                                ugv_alive = false;
+                                got_ugv = true;
+                            }
+                            PeerEvent::Lost(r) => { gone = Some(r); break; }
+                            PeerEvent::Alive(Role::Ugv) if !ugv_alive => {
+                                // A new UGV agent: it needs the mission, then its pose comes with
+                                // the next observation and its site from the UAV's re-sends.
+                                if let Err(e) = spec_pub.send(n, t, &msg).await {
+                                    return infra(e);
+                                }
+                                eprintln!(
+                                    "world-sim: a ugv-agent joined at t = {:.2} s sim",
+                                    world.clock().now()
+                                );
+                                ugv_sent = 0;
+                                links.agent_restarted(false);
+                                ugv_alive = true;
+                            }
+                            PeerEvent::Alive(_) => {}
                         },
                         _ = tokio::time::sleep_until(next_due.into()) => break,
                     }
                 }
-                uav_cmd.events = events;
             }
         }
-        let done = world.step(&uav_cmd, &ugv_cmd, sink);
+        if let Some(r) = gone {
+            let reason = format!(
+                "lost the {}-agent process at t = {:.2} s sim",
+                r.as_str(),
+                world.clock().now()
+            );
+            eprintln!("world-sim: {reason}: the mission cannot go on");
+            world.end_lost(&reason, sink);
+            break;
+        }
+        let (action, cmd) = links.commands(n);
+        if let Some(a) = action {
+            uav_cmd.action = a;
+        }
+        if let Some(c) = cmd {
+            ugv_cmd = c;
+        }
+        if !ugv_alive {
+            ugv_cmd = still;
+        }
+        uav_cmd.tick = n;
+        let done = world.step(&uav_cmd, &ugv_cmd, links.take_faults(), sink);
         if last_progress.elapsed() >= Duration::from_secs(2) {
             last_progress = Instant::now();
             eprintln!(
@@ -305,12 +366,4 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     bus.close().await;
     protocol::shell::report_rss("world-sim");
     code
-}
-
-fn lost(role: Role, world: &World) -> u8 {
-    infra(format!(
-        "{} at t = {:.2} s sim: the mission cannot go on",
-        ShellError::Lost(role),
-        world.clock().now()
-    ))
 }

@@ -52,6 +52,8 @@ pub struct Summary {
     pub ticks: u64,
     /// Commands the world had to clamp or ignore (an agent asked for the impossible).
     pub rejected_commands: u64,
+    /// Faults the fault model injected into messages (docs/faults.md).
+    pub faults_injected: u64,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -67,6 +69,7 @@ pub struct Counters {
     pub min_fuel: f64,
     pub fuel_depletions: u64,
     pub rejected_commands: u64,
+    pub faults_injected: u64,
 }
 
 impl Counters {

@@ -2,8 +2,9 @@
 //!
 //! 1. the UAV's command decides its mode for the tick (a landing happens now, at t_n);
 //! 2. the state lines `uav` and `ugv` for t_n are logged, with the mode held over the tick;
-//! 3. the planner's events handed in with the command are logged, then the world's own events
-//!    at t_n (processing start or abandonment, refuel start, mission end on landing home);
+//! 3. the faults injected into this tick's messages are logged, then the planner's events
+//!    handed in with the command, then the world's own events at t_n (processing start or
+//!    abandonment, refuel start, mission end on landing home);
 //! 4. physics integrates to t_(n+1): motion, fuel, processing, refuelling; events that happen
 //!    then (processing done, refuel done, a crash, the time limit) are logged at t_(n+1).
 //!
@@ -20,6 +21,7 @@ use nalgebra::Point2;
 use planner_core::online::{PlannerEvent, UavAction};
 use planner_core::{MissionParams, Pose};
 use protocol::events::{UavSpecLog, UgvSpecLog};
+use protocol::faults::{FaultProfile, Injected};
 use protocol::{
     Event, MissionSpec, PlanSegment, UavCommand, UavMode, UavObservation, UgvCommand,
     UgvObservation,
@@ -49,12 +51,15 @@ pub struct World {
     targets: TargetBook,
     /// The target processed during the last tick, if any.
     processing: Option<usize>,
-    /// Finished during the last tick: reported in the next observation.
+    /// Finished during the last tick: reported in the observations until the UAV's command
+    /// shows it has moved on (an observation may be lost; this is a state, not an edge).
     just_done: Option<usize>,
     /// Ticks of refuelling left while landed; 0 once refuelled.
     refuel_left: u64,
     counters: Counters,
     end: Option<MissionEnd>,
+    /// The fault model, its seed resolved.
+    faults: FaultProfile,
 }
 
 impl World {
@@ -85,6 +90,24 @@ impl World {
                 ..Counters::default()
             },
             end: None,
+            faults: FaultProfile {
+                seed: Some(scenario.faults.seed.unwrap_or(scenario.seed)),
+                ..scenario.faults.clone()
+            },
+        }
+    }
+
+    /// The fault model every receiver of this mission applies, with its seed.
+    pub fn faults(&self) -> &FaultProfile {
+        &self.faults
+    }
+
+    /// Ends the mission as failed because `reason` (a process it needs is gone). Nothing
+    /// happens once it has ended.
+    pub fn end_lost(&mut self, reason: &str, sink: &mut dyn EventSink) {
+        if self.end.is_none() {
+            let t = self.clock.now();
+            self.finish(t, judge::lost(reason), sink);
         }
     }
 
@@ -124,6 +147,9 @@ impl World {
                 },
                 rendezvous_radius: p.rendezvous_radius,
                 on_abandon: p.on_abandon.as_str().to_string(),
+                max_delay: p.comms.max_delay,
+                resend_period: p.comms.resend_period,
+                faults: (!self.faults.is_none()).then(|| Box::new(self.faults.clone())),
             },
         );
     }
@@ -147,11 +173,14 @@ impl World {
         }
     }
 
-    /// Advances one tick with the agents' commands. Returns true once the mission has ended.
+    /// Advances one tick with the agents' commands (the ones in effect: the fault model may
+    /// have kept an older one) and the faults injected into this tick's messages. Returns true
+    /// once the mission has ended.
     pub fn step(
         &mut self,
         uav_cmd: &UavCommand,
         ugv_cmd: &UgvCommand,
+        faults: &[Injected],
         sink: &mut dyn EventSink,
     ) -> bool {
         if self.end.is_some() {
@@ -171,6 +200,9 @@ impl World {
                     landing = gap <= self.params.rendezvous_radius;
                 }
             }
+            // A kept command for the target just finished: its observation has not reached the
+            // UAV yet; it hovers.
+            UavAction::Process { target } if self.just_done == Some(target) => {}
             UavAction::Process { target } => {
                 let valid = target < self.targets.len()
                     && self.targets.state(target) != TargetState::Done
@@ -198,7 +230,11 @@ impl World {
             self.emit_states(t, mode, sink);
         }
 
-        // 3. Planner events, then the world's events at t_n.
+        // 3. Faults, planner events, then the world's events at t_n.
+        self.counters.faults_injected += faults.len() as u64;
+        for &f in faults {
+            sink.emit(t, Event::from(f));
+        }
         for e in &uav_cmd.events {
             self.log_planner_event(e, sink);
         }
@@ -219,7 +255,10 @@ impl World {
             sink.emit(t, Event::ProcessingStart { target: tg });
         }
         self.processing = process_target;
-        self.just_done = None;
+        if !matches!(uav_cmd.action, UavAction::Process { target } if self.just_done == Some(target))
+        {
+            self.just_done = None;
+        }
         if landing {
             self.uav.landed = true;
             self.refuel_left = self.clock.ticks_for(self.params.uav.refuel_time);
@@ -444,6 +483,7 @@ impl World {
             fuel_depletions: c.fuel_depletions,
             ticks: self.clock.tick,
             rejected_commands: c.rejected_commands,
+            faults_injected: c.faults_injected,
         }
     }
 }

@@ -36,20 +36,27 @@ pub const TURN_MARGIN_TICKS: u32 = 20;
 /// Whether the online planner can always make progress: after a refuel the UGV may face any
 /// way, and the next site must be reachable at worst after a quarter turn, a short hop, and the
 /// stale-report slack. Missions that fail this are refused up front instead of aborting later.
+/// The radio's declared delay bound counts against the same tank, since a new site may reach the
+/// UGV that much later.
 pub fn check_online(params: &MissionParams, dt: f64) -> Result<(), crate::segment::PlanError> {
     let quarter_turn = std::f64::consts::FRAC_PI_2 / params.ugv.turn_rate;
     let endurance = params.uav.endurance_s();
     let margin = TURN_MARGIN_TICKS as f64 * dt;
-    if quarter_turn + margin > endurance {
+    let max_delay = params.comms.max_delay;
+    if quarter_turn + margin + max_delay > endurance {
         return Err(crate::segment::PlanError::TooSlowToTurn {
             quarter_turn,
             endurance,
             ticks: TURN_MARGIN_TICKS,
             margin,
+            max_delay,
         });
     }
     Ok(())
 }
+
+/// Unacknowledged sites remembered for measuring the link (the oldest are forgotten first).
+const MAX_IN_FLIGHT: usize = 1024;
 
 /// m: the UAV counts as at a point this close (the world snaps it onto waypoints).
 const AT_POINT_M: f64 = 1e-7;
@@ -82,6 +89,9 @@ pub enum SiteReason {
     Backtrack,
     /// A previously abandoned target is retried with the site on it.
     Retry,
+    /// The UGV never acknowledged the current site within the radio's bound: the site goes back
+    /// to the last one the UGV acknowledged (docs/faults.md).
+    Fallback,
 }
 
 impl SiteReason {
@@ -91,6 +101,7 @@ impl SiteReason {
             SiteReason::Case5 => "case5",
             SiteReason::Backtrack => "backtrack",
             SiteReason::Retry => "retry",
+            SiteReason::Fallback => "fallback",
         }
     }
 }
@@ -143,11 +154,15 @@ pub struct UavView {
     pub processing_done: Option<usize>,
 }
 
-/// A UGV pose report: the pose it had at `tick`.
+/// A UGV status report: the pose it had at `tick`, and the site it was driving to then.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UgvReport {
     pub tick: u64,
     pub pose: Pose,
+    /// Sequence number of the latest site it had heard of (0: none): the acknowledgement.
+    pub site_seq: u64,
+    /// m, that site, if any.
+    pub goal: Option<Point2<f64>>,
 }
 
 /// A refuel site to send to the UGV.
@@ -195,6 +210,25 @@ pub struct OnlinePlanner {
     was_landed: bool,
     ugv: UgvReport,
     finished: bool,
+    /// The tick being decided.
+    now: u64,
+    /// The worst delays seen so far, ticks beyond the nominal one: of a site until the UGV
+    /// reported it (upper bound), and of a report until it was read. Never below the ticks
+    /// covering the radio's `max_delay`, so within the bound they change nothing; beyond it the planner plans
+    /// with what the link has shown it can do.
+    site_ticks: i64,
+    status_ticks: i64,
+    /// Published sites not yet acknowledged: (sequence number, tick published).
+    in_flight: VecDeque<(u64, u64)>,
+    /// The held report arrived since the last decision.
+    report_fresh: bool,
+    /// Ticks between re-sends of an unacknowledged site.
+    resend_ticks: i64,
+    /// The latest site the UGV has acknowledged (by the latest report), and its number.
+    acked_seq: u64,
+    acked_site: Point2<f64>,
+    /// Since when the current site has been waiting for its acknowledgement.
+    unacked_since: Option<u64>,
 }
 
 impl OnlinePlanner {
@@ -215,8 +249,21 @@ impl OnlinePlanner {
         let ugv = UgvReport {
             tick: 0,
             pose: Pose::new(params.depot, params.ugv.heading),
+            site_seq: 0,
+            goal: None,
         };
+        let comms_ticks = ticks.covering(params.comms.max_delay);
+        let resend_ticks = ticks.covering(params.comms.resend_period).max(1);
         Self {
+            now: 0,
+            site_ticks: comms_ticks,
+            status_ticks: comms_ticks,
+            in_flight: VecDeque::new(),
+            report_fresh: false,
+            resend_ticks,
+            acked_seq: 0,
+            acked_site: params.depot,
+            unacked_since: None,
             remaining: phase1.order.iter().copied().collect(),
             site: params.depot,
             abandoned: vec![0; n],
@@ -239,11 +286,55 @@ impl OnlinePlanner {
         }
     }
 
-    /// A UGV status arrived. Older reports than the one held are ignored.
+    /// A UGV status arrived. Older reports than the one held are ignored; the latest one says
+    /// which site the UGV has acknowledged (a restarted UGV may know none again).
     pub fn observe_ugv(&mut self, report: UgvReport) {
-        if report.tick >= self.ugv.tick {
-            self.ugv = report;
+        if report.tick < self.ugv.tick {
+            return;
         }
+        self.ugv = report;
+        self.report_fresh = true;
+        while let Some(&(seq, published)) = self.in_flight.front() {
+            if seq > report.site_seq {
+                break;
+            }
+            self.in_flight.pop_front();
+            let heard = report.tick as i64 - published as i64 - 1;
+            self.site_ticks = self.site_ticks.max(heard);
+        }
+        self.acked_seq = report.site_seq;
+        self.acked_site = report.goal.unwrap_or(report.pose.position);
+        if self.acked() {
+            self.unacked_since = None;
+        } else if self.unacked_since.is_none() {
+            self.unacked_since = Some(report.tick);
+        }
+    }
+
+    /// Whether the UGV has acknowledged the current site.
+    pub fn acked(&self) -> bool {
+        self.acked_seq >= self.site_seq
+    }
+
+    /// Ticks between re-sends of an unacknowledged site.
+    pub fn resend_ticks(&self) -> i64 {
+        self.resend_ticks
+    }
+
+    /// Within the radio's bound a site reaches the UGV within `max_delay` of its first send
+    /// (re-sends included) and the status acknowledging it comes back within `max_delay` more;
+    /// one re-send period of slack covers a UGV that forgot its site. Past this tick without
+    /// an acknowledgement the link is beyond its bound.
+    fn contact_lost(&self) -> bool {
+        self.unacked_since.is_some_and(|since| {
+            self.now as i64
+                > since as i64 + self.resend_ticks + self.site_ticks + self.status_ticks + 2
+        })
+    }
+
+    /// The latest report is older than the radio's bound allows: the link looks down.
+    fn report_stale(&self) -> bool {
+        self.now as i64 > self.ugv.tick as i64 + self.status_ticks + 1
     }
 
     /// The current refuel site and its sequence number.
@@ -256,6 +347,11 @@ impl OnlinePlanner {
 
     /// Decides the next tick. Events for the log are appended to `events`.
     pub fn decide(&mut self, view: &UavView, events: &mut Vec<PlannerEvent>) -> Decision {
+        self.now = view.tick;
+        if std::mem::take(&mut self.report_fresh) {
+            let read = view.tick as i64 - self.ugv.tick as i64 - 1;
+            self.status_ticks = self.status_ticks.max(read);
+        }
         let mut new_site = None;
         if let Some(done) = view.processing_done {
             if self.remaining.front() == Some(&done) && self.after >= 1 {
@@ -273,6 +369,10 @@ impl OnlinePlanner {
             self.segment_open = false;
         }
         self.was_landed = view.landed;
+        if !view.landed && self.contact_lost() && (self.site - self.acked_site).norm() > AT_POINT_M
+        {
+            self.fall_back(events, &mut new_site);
+        }
         if view.landed {
             if !view.refuelled {
                 return self.hold(new_site);
@@ -280,6 +380,11 @@ impl OnlinePlanner {
             if !self.segment_open {
                 if self.remaining.is_empty() && self.at_depot(view.position) {
                     self.finished = true;
+                    return self.hold(new_site);
+                }
+                // Never take off on a link that is down beyond its bound: the UGV could not
+                // hear where to meet.
+                if self.report_stale() {
                     return self.hold(new_site);
                 }
                 match self.start_segment(view, events) {
@@ -327,6 +432,12 @@ impl OnlinePlanner {
     /// Flight ticks from `x` to the site along the current segment.
     fn path_ticks(&self, x: Point2<f64>) -> i64 {
         self.path_ticks_to(x, self.site)
+    }
+
+    /// Worst-case ticks from the next tick until the UGV is at `site`, published now: it hears
+    /// of it at the latest `max_delay` after the next tick, and may wander until then.
+    fn ugv_arrival(&self, site: Point2<f64>) -> i64 {
+        self.site_ticks + self.ugv_ticks(site, self.now + 1 + self.site_ticks as u64)
     }
 
     /// Worst-case ticks until the UGV is at `site`, if it hears of it at tick `act_tick`.
@@ -396,7 +507,7 @@ impl OnlinePlanner {
             } else {
                 from
             };
-            if self.ugv_ticks(point, view.tick + 1) <= budget {
+            if self.ugv_arrival(point) <= budget {
                 self.defer(a..self.after, events);
                 self.after = a;
                 self.prefix.truncate(a + 1);
@@ -419,6 +530,15 @@ impl OnlinePlanner {
         }
     }
 
+    /// Beyond the radio's bound: give up the segment (without counting it against its targets,
+    /// whose costs did not cause it) and head for the last site the UGV acknowledged.
+    fn fall_back(&mut self, events: &mut Vec<PlannerEvent>, new_site: &mut Option<SiteMessage>) {
+        self.defer(0..self.after, events);
+        self.after = 0;
+        self.dedicated = false;
+        *new_site = Some(self.move_site(self.acked_site, SiteReason::Fallback, events));
+    }
+
     /// Logs the move of remaining[range] from the current segment to the front of the next.
     fn defer(&self, range: std::ops::Range<usize>, events: &mut Vec<PlannerEvent>) {
         for i in range {
@@ -438,6 +558,11 @@ impl OnlinePlanner {
     ) -> SiteMessage {
         self.site = point;
         self.site_seq += 1;
+        self.unacked_since = Some(self.now);
+        if self.in_flight.len() == MAX_IN_FLIGHT {
+            self.in_flight.pop_front();
+        }
+        self.in_flight.push_back((self.site_seq, self.now));
         events.push(PlannerEvent::SiteUpdate {
             segment: self.segment,
             site: point,
@@ -495,7 +620,7 @@ impl OnlinePlanner {
         let fits = |s: &Self, site: Point2<f64>| {
             let mut k = s.path_ticks_to(x, site);
             k -= first_flight.min(k);
-            k <= budget && s.ugv_ticks(site, view.tick + 1) <= budget
+            k <= budget && s.ugv_arrival(site) <= budget
         };
         if !fits(self, site) {
             match self.furthest_feasible(x, site, &fits) {
@@ -654,3 +779,6 @@ fn project(p: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> Point2<f64> {
     }
     a + ab * ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
 }
+
+#[cfg(test)]
+mod tests;
