@@ -90,6 +90,14 @@ pub struct RunArgs {
     /// Mission id (default: one unique to this run, so parallel runs never cross).
     #[arg(long)]
     pub mission: Option<String>,
+    /// Realtime only: SIGKILL a process at a sim time, ROLE@T with ROLE world, uav or ugv
+    /// (repeatable). A scripted death does not stop the run.
+    #[arg(long, value_name = "ROLE@T")]
+    pub kill: Vec<String>,
+    /// Realtime only: start a new ugv-agent at a sim time, ugv@T (killing the old one if it
+    /// still runs). It resynchronises from the world and the UAV.
+    #[arg(long, value_name = "ROLE@T")]
+    pub restart: Vec<String>,
     #[command(flatten)]
     pub faults: world_sim::FaultArgs,
 }

@@ -47,6 +47,16 @@ pub struct AgentArgs {
     pub join_timeout: f64,
 }
 
+/// `eprintln!` in one write: the processes of a mission share one stderr, and the standard
+/// macro's several writes to the unbuffered stream can splice their lines together.
+#[macro_export]
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = std::io::stderr().write_all(format!("{}\n", format_args!($($t)*)).as_bytes());
+    }};
+}
+
 /// Logs on stderr, filtered by RUST_LOG (default: warnings; Zenoh's own chatter only on errors).
 pub fn init_tracing() {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
@@ -66,7 +76,7 @@ pub fn run_process(fut: impl std::future::Future<Output = u8>) -> u8 {
     {
         Ok(rt) => rt.block_on(fut),
         Err(e) => {
-            eprintln!("cannot start the async runtime: {e}");
+            crate::say!("cannot start the async runtime: {e}");
             crate::exit::INFRA
         }
     }

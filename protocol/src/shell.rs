@@ -138,7 +138,7 @@ pub trait AgentCore: Sized {
 }
 
 fn agent_fail(role: Role, code: u8, msg: impl std::fmt::Display) -> u8 {
-    eprintln!("{}-agent: {msg}", role.as_str());
+    crate::say!("{}-agent: {msg}", role.as_str());
     code
 }
 
@@ -272,7 +272,7 @@ pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
                 if r == Role::World || spec.mode == Mode::Lockstep {
                     return agent_fail(role, exit::INFRA, ShellError::Lost(r));
                 }
-                eprintln!("{}-agent: lost the {} process; going on", role.as_str(), r.as_str());
+                crate::say!("{}-agent: lost the {} process; going on", role.as_str(), r.as_str());
             },
         }
     }

@@ -46,20 +46,47 @@ fn lockstep_logs_equal_the_in_process_engine_byte_for_byte() {
         let end = t.find("]\n\n[processing]").unwrap() + 2;
         format!("{}random = 25{}", &t[..start], &t[end..])
     });
-    let cases: Vec<(PathBuf, &str)> = vec![
-        (workspace_root().join("scenarios/paper.toml"), "1"),
-        (workspace_root().join("scenarios/paper.toml"), "8"),
-        (random.clone(), "3"),
+    // Faults on every link, beyond the bound too: the same faults in both engines.
+    let all_links = [
+        "--fault-links",
+        "all",
+        "--fault-drop",
+        "0.1",
+        "--fault-burst",
+        "2",
+        "--fault-delay",
+        "0..0.2",
+        "--fault-duplicate",
+        "0.1",
+        "--fault-reorder",
+        "0.1",
+        "--fault-reorder-delay",
+        "0.15",
+        "--fault-outage",
+        "ugv_to_uav@40..45",
     ];
-    for (i, (path, seed)) in cases.iter().enumerate() {
+    let radio = workspace_root().join("scenarios/paper-radio.toml");
+    let cases: Vec<(PathBuf, &str, &[&str])> = vec![
+        (workspace_root().join("scenarios/paper.toml"), "1", &[]),
+        (workspace_root().join("scenarios/paper.toml"), "8", &[]),
+        (random.clone(), "3", &[]),
+        (radio.clone(), "2", &[]),
+        (radio.clone(), "5", &all_links),
+    ];
+    for (i, (path, seed, extra)) in cases.iter().enumerate() {
         let p = path.to_str().unwrap();
         let (a, b) = (
             out_dir().join(format!("sim{i}.jsonl")),
             out_dir().join(format!("run{i}.jsonl")),
         );
-        let s = tether(&["sim", p, "--seed", seed, "--events", a.to_str().unwrap()]);
+        let with = |cmd: &'static str, log: &Path| {
+            let mut v = vec![cmd, p, "--seed", seed, "--events", log.to_str().unwrap()];
+            v.extend_from_slice(extra);
+            tether(&v)
+        };
+        let s = with("sim", &a);
         assert!(s.status.code().is_some_and(|c| c <= 1), "{}", stderr(&s));
-        let r = tether(&["run", p, "--seed", seed, "--events", b.to_str().unwrap()]);
+        let r = with("run", &b);
         assert_eq!(r.status.code(), s.status.code(), "{}", stderr(&r));
         let sum = summary(&r);
         assert_eq!(sum["mode"], "lockstep");
@@ -68,16 +95,23 @@ fn lockstep_logs_equal_the_in_process_engine_byte_for_byte() {
             std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
             "case {i}: logs differ"
         );
-        let c = tether(&["check", b.to_str().unwrap()]);
-        assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
+        if extra.is_empty() {
+            let c = tether(&["check", b.to_str().unwrap()]);
+            assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
+        }
+        if i >= 3 {
+            let log = std::fs::read_to_string(&b).unwrap();
+            assert!(
+                log.contains(r#""kind":"fault""#),
+                "case {i}: faults are logged"
+            );
+        }
     }
 }
 
-#[test]
-fn realtime_mode_completes_and_its_log_checks() {
-    let _serial = serial();
-    // Three of the paper's targets at ten times real time: a short mission, 5 ms per tick.
-    let short = scenario("short", |t| {
+/// Three of the paper's targets: a short mission.
+fn short() -> PathBuf {
+    scenario("short", |t| {
         let start = t.find("points = [").unwrap();
         let end = t.find("]\n\n[processing]").unwrap() + 2;
         format!(
@@ -85,7 +119,14 @@ fn realtime_mode_completes_and_its_log_checks() {
             &t[..start],
             &t[end..]
         )
-    });
+    })
+}
+
+#[test]
+fn realtime_mode_completes_and_its_log_checks() {
+    let _serial = serial();
+    // At ten times real time: 5 ms per tick.
+    let short = short();
     let log = out_dir().join("realtime.jsonl");
     let r = tether(&[
         "run",
@@ -296,4 +337,146 @@ fn the_role_processes_run_by_hand_with_a_zenoh_config_file() {
     assert!(stderr(&o).contains("no/such.json5"), "{}", stderr(&o));
     let o = tether(&["agent", "ugv", "--mission", "bad/id"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+/// `tether run` in real time with `extra` flags, on a mission id of its own; returns the output
+/// and the mission id (to look for orphans).
+fn run_realtime(name: &str, extra: &[&str]) -> (std::process::Output, String) {
+    let mission = format!("{name}-{}", std::process::id());
+    let short = short();
+    let mut args = vec![
+        "run",
+        short.to_str().unwrap(),
+        "--mode",
+        "realtime",
+        "--mission",
+        &mission,
+    ];
+    args.extend_from_slice(extra);
+    let o = tether(&args);
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(
+        processes_with(&mission).is_empty(),
+        "orphans left: {:?}",
+        processes_with(&mission)
+    );
+    (o, mission)
+}
+
+#[test]
+fn a_restarted_ugv_agent_resynchronises_and_the_mission_completes() {
+    let _serial = serial();
+    let log = out_dir().join("restart.jsonl");
+    let (r, _) = run_realtime(
+        "restart",
+        &[
+            "--rtf",
+            "10",
+            "--kill",
+            "ugv@10",
+            "--restart",
+            "ugv@13",
+            "--events",
+            log.to_str().unwrap(),
+        ],
+    );
+    let err = stderr(&r);
+    assert_eq!(r.status.code(), Some(0), "{}\n{err}", stdout(&r));
+    assert!(
+        err.contains("killed the ugv-agent process at t = 1"),
+        "{err}"
+    );
+    assert!(err.contains("a ugv-agent joined"), "{err}");
+    assert_eq!(summary(&r)["status"], "completed");
+    let c = tether(&["check", log.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
+    // The new agent drove: the UGV's position changes after the restart.
+    let text = std::fs::read_to_string(&log).unwrap();
+    let after: Vec<(f64, f64)> = text
+        .lines()
+        .filter(|l| l.contains(r#""kind":"ugv""#))
+        .map(|l| serde_json::from_str::<Value>(l).unwrap())
+        .filter(|v| v["t"].as_f64().unwrap() > 20.0)
+        .map(|v| (v["x"].as_f64().unwrap(), v["y"].as_f64().unwrap()))
+        .collect();
+    assert!(
+        after.windows(2).any(|w| w[0] != w[1]),
+        "the UGV moved again"
+    );
+}
+
+#[test]
+fn a_killed_world_makes_both_agents_exit_3_within_2_s() {
+    let _serial = serial();
+    let (r, _) = run_realtime("killworld", &["--rtf", "5", "--kill", "world@5"]);
+    let err = stderr(&r);
+    assert_eq!(r.status.code(), Some(3), "{err}");
+    for agent in ["uav-agent", "ugv-agent"] {
+        assert!(
+            err.contains(&format!("{agent}: lost the world process")),
+            "{agent} says why: {err}"
+        );
+        let line = err
+            .lines()
+            .find(|l| l.starts_with("tether: the world-sim process was killed"))
+            .unwrap_or_else(|| panic!("the run reports the agents: {err}"));
+        let part = line
+            .split("; ")
+            .find(|p| p.starts_with(agent))
+            .unwrap_or_else(|| panic!("{agent} in {line}"));
+        assert!(part.contains("exit code 3"), "{part}");
+        let secs: f64 = part
+            .rsplit(' ')
+            .nth(2)
+            .and_then(|x| x.parse().ok())
+            .unwrap_or_else(|| panic!("seconds in {part}"));
+        assert!(secs < 2.0, "{agent} took {secs} s to exit");
+    }
+}
+
+#[test]
+fn a_killed_uav_agent_ends_the_mission_failed_naming_it() {
+    let _serial = serial();
+    let log = out_dir().join("killuav.jsonl");
+    let (r, _) = run_realtime(
+        "killuav",
+        &[
+            "--rtf",
+            "5",
+            "--kill",
+            "uav@5",
+            "--events",
+            log.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(r.status.code(), Some(1), "{}", stderr(&r));
+    let s = summary(&r);
+    assert_eq!(s["status"], "failed");
+    let reason = s["reason"].as_str().unwrap();
+    assert!(reason.contains("lost the uav-agent process"), "{reason}");
+    let last = std::fs::read_to_string(&log).unwrap();
+    let end: Value = serde_json::from_str(last.lines().last().unwrap()).unwrap();
+    assert_eq!(end["kind"], "mission_end");
+    assert_eq!(end["reason"], reason);
+}
+
+#[test]
+fn scripted_process_faults_are_checked_before_anything_starts() {
+    let _serial = serial();
+    let bad: [(&[&str], &str); 4] = [
+        (&["--kill", "ugv@5"], "--mode realtime"),
+        (&["--mode", "realtime", "--kill", "boat@5"], "ROLE must be"),
+        (
+            &["--mode", "realtime", "--restart", "uav@5"],
+            "only the ugv-agent",
+        ),
+        (&["--mode", "realtime", "--kill", "ugv@soon"], "sim seconds"),
+    ];
+    for (args, needle) in bad {
+        let mut v = vec!["run", "scenarios/paper.toml"];
+        v.extend_from_slice(args);
+        let r = tether(&v);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", stderr(&r));
+        assert!(stderr(&r).contains(needle), "{args:?}: {}", stderr(&r));
+    }
 }

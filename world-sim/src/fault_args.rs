@@ -119,7 +119,17 @@ impl FaultArgs {
                 .split_once('@')
                 .ok_or_else(|| format!("--fault-outage {o:?}: expected LINK@FROM..TO"))?;
             let links = Link::parse_group(link).map_err(|e| format!("--fault-outage: {e}"))?;
+            if !span.contains("..") {
+                return Err(format!(
+                    "--fault-outage {o:?}: expected LINK@FROM..TO (sim seconds)"
+                ));
+            }
             let (from, to) = range("--fault-outage", span)?;
+            if !(from.is_finite() && to.is_finite() && 0.0 <= from && from < to) {
+                return Err(format!(
+                    "--fault-outage {o:?}: FROM..TO must be sim seconds with 0 <= FROM < TO"
+                ));
+            }
             for link in links {
                 f.outages.push(Outage { link, from, to });
             }

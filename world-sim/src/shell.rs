@@ -21,6 +21,9 @@ use protocol::{UavCommand, UgvCommand};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// What the world prints on stderr when a real-time mission's clock starts.
+pub const MISSION_STARTED: &str = "world-sim: mission clock started";
+
 /// The world process's flags.
 #[derive(Debug, Clone, Args)]
 pub struct WorldArgs {
@@ -75,7 +78,7 @@ pub async fn run_role(args: WorldArgs) -> u8 {
                 let mut sink = JsonlSink::new(f);
                 let code = fly(&args, &scenario, &mut sink).await;
                 if let Err(e) = sink.finish() {
-                    eprintln!("world-sim: cannot write event log {}: {e}", path.display());
+                    protocol::say!("world-sim: cannot write event log {}: {e}", path.display());
                     return exit::INFRA;
                 }
                 code
@@ -87,12 +90,12 @@ pub async fn run_role(args: WorldArgs) -> u8 {
 }
 
 fn usage(msg: String) -> u8 {
-    eprintln!("world-sim: {msg}");
+    protocol::say!("world-sim: {msg}");
     exit::USAGE
 }
 
 fn infra(msg: impl std::fmt::Display) -> u8 {
-    eprintln!("world-sim: {msg}");
+    protocol::say!("world-sim: {msg}");
     exit::INFRA
 }
 
@@ -100,7 +103,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     let bus = match protocol::shell::open(&args.net.options(), Role::World).await {
         Ok(b) => b,
         Err((code, e)) => {
-            eprintln!("world-sim: {e}");
+            protocol::say!("world-sim: {e}");
             return code;
         }
     };
@@ -159,6 +162,10 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     world.start(protocol::VERSION, sink);
     let mut links = WorldLinks::new(world.faults(), scenario.sim.dt);
     let started = Instant::now();
+    if args.net.mode == Mode::Realtime {
+        // `tether run` times scripted process faults (--kill, --restart) from this line.
+        protocol::say!("{MISSION_STARTED} (rtf {})", args.rtf);
+    }
     let mut last_progress = Instant::now();
     let mut uav_sent = 0u64;
     let mut ugv_sent = 0u64;
@@ -262,7 +269,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
                         }
                         Some(ev) = peers.recv() => match ev {
                             PeerEvent::Lost(Role::Ugv) => {
-                                eprintln!(
+                                protocol::say!(
                                     "world-sim: lost the ugv-agent at t = {:.2} s sim; the UGV holds still until one joins",
                                     world.clock().now()
                                 );
@@ -276,7 +283,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
                                 if let Err(e) = spec_pub.send(n, t, &msg).await {
                                     return infra(e);
                                 }
-                                eprintln!(
+                                protocol::say!(
                                     "world-sim: a ugv-agent joined at t = {:.2} s sim",
                                     world.clock().now()
                                 );
@@ -297,7 +304,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
                 r.as_str(),
                 world.clock().now()
             );
-            eprintln!("world-sim: {reason}: the mission cannot go on");
+            protocol::say!("world-sim: {reason}: the mission cannot go on");
             world.end_lost(&reason, sink);
             break;
         }
@@ -315,7 +322,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         let done = world.step(&uav_cmd, &ugv_cmd, links.take_faults(), sink);
         if last_progress.elapsed() >= Duration::from_secs(2) {
             last_progress = Instant::now();
-            eprintln!(
+            protocol::say!(
                 "world-sim: t = {:.1} s sim, tick {}, {:.1} s wall",
                 world.clock().now(),
                 world.clock().tick,
