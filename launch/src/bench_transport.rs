@@ -156,12 +156,17 @@ async fn ping(opts: &NetOptions, count: u64) -> Result<Vec<f64>, CliError> {
         .subscribe::<Vec<u8>>(k.bench_pong(), Role::Uav)
         .await
         .map_err(infra)?;
-    let mut peers = bus.watch_peers().await.map_err(infra)?;
+    let mut peers = protocol::shell::peers(&bus).await.map_err(infra)?;
     let mut pub_ = bus.publisher(k.bench_ping()).await.map_err(infra)?;
     bus.announce().await.map_err(infra)?;
-    wait_for_peers(&mut peers, &[Role::Uav], Duration::from_secs(20))
-        .await
-        .map_err(infra)?;
+    wait_for_peers(
+        &mut peers,
+        &[Role::Uav],
+        Duration::from_secs(20),
+        &bus.mission,
+    )
+    .await
+    .map_err(infra)?;
     wait_matched(&[&pub_], Duration::from_secs(20))
         .await
         .map_err(infra)?;
@@ -192,15 +197,20 @@ pub fn pong(args: &PongArgs) -> u8 {
         let k = bus.keys.clone();
         let (Ok(mut pings), Ok(mut peers), Ok(mut pub_)) = (
             bus.subscribe::<Vec<u8>>(k.bench_ping(), Role::World).await,
-            bus.watch_peers().await,
+            protocol::shell::peers(&bus).await,
             bus.publisher(k.bench_pong()).await,
         ) else {
             return protocol::exit::INFRA;
         };
         if bus.announce().await.is_err()
-            || wait_for_peers(&mut peers, &[Role::World], Duration::from_secs(20))
-                .await
-                .is_err()
+            || wait_for_peers(
+                &mut peers,
+                &[Role::World],
+                Duration::from_secs(20),
+                &bus.mission,
+            )
+            .await
+            .is_err()
             || wait_matched(&[&pub_], Duration::from_secs(20))
                 .await
                 .is_err()

@@ -15,9 +15,11 @@ use crate::keys::{BadMissionId, Keys};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use thiserror::Error;
 use tokio::sync::mpsc;
+use zenoh::bytes::Encoding;
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::sample::SampleKind;
 
@@ -64,11 +66,11 @@ fn zerr(e: impl std::fmt::Display) -> BusError {
     BusError::Zenoh(e.to_string())
 }
 
-/// A peer appearing or disappearing (its liveliness token).
+/// A process appearing or disappearing (its liveliness token): its role and instance number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PeerEvent {
-    Alive(Role),
-    Lost(Role),
+    Alive(Role, u64),
+    Lost(Role, u64),
 }
 
 /// One process's connection to the mission.
@@ -77,6 +79,8 @@ pub struct Bus {
     pub keys: Keys,
     pub mission: String,
     pub role: Role,
+    /// Tells this process apart from another claiming the same role.
+    pub instance: u64,
     rejects: Arc<Mutex<RejectCounts>>,
     keep: Mutex<Vec<zenoh::pubsub::Subscriber<()>>>,
     keep_live: Mutex<Vec<zenoh::liveliness::LivelinessToken>>,
@@ -129,11 +133,18 @@ impl Bus {
         let session = zenoh::open(cfg)
             .await
             .map_err(|e| BusError::Open(e.to_string()))?;
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos() as u64)
+            .unwrap_or(0);
+        let instance =
+            planner_core::SplitMix64::new(nanos ^ ((std::process::id() as u64) << 40)).next_u64();
         Ok(Bus {
             session,
             keys,
             mission: opts.mission.clone(),
             role,
+            instance,
             rejects: Arc::new(Mutex::new(RejectCounts::default())),
             keep: Mutex::new(Vec::new()),
             keep_live: Mutex::new(Vec::new()),
@@ -194,7 +205,7 @@ impl Bus {
         let token = self
             .session
             .liveliness()
-            .declare_token(self.keys.alive(self.role))
+            .declare_token(self.keys.alive(self.role, self.instance))
             .await
             .map_err(zerr)?;
         self.keep_live.lock().expect("not poisoned").push(token);
@@ -210,15 +221,20 @@ impl Bus {
             .declare_subscriber(self.keys.alive_all())
             .history(true)
             .callback(move |sample| {
-                let role = match sample.key_expr().as_str().rsplit('/').next() {
+                let mut parts = sample.key_expr().as_str().rsplit('/');
+                let Some(instance) = parts.next().and_then(|i| u64::from_str_radix(i, 16).ok())
+                else {
+                    return;
+                };
+                let role = match parts.next() {
                     Some("world") => Role::World,
                     Some("uav") => Role::Uav,
                     Some("ugv") => Role::Ugv,
                     _ => return,
                 };
                 let ev = match sample.kind() {
-                    SampleKind::Put => PeerEvent::Alive(role),
-                    SampleKind::Delete => PeerEvent::Lost(role),
+                    SampleKind::Put => PeerEvent::Alive(role, instance),
+                    SampleKind::Delete => PeerEvent::Lost(role, instance),
                 };
                 let _ = tx.send(ev);
             })
@@ -226,6 +242,35 @@ impl Bus {
             .map_err(zerr)?;
         self.keep.lock().expect("not poisoned").push(sub);
         Ok(rx)
+    }
+
+    /// A publisher for observers (telemetry): congestion control Drop, so a slow or absent
+    /// subscriber can never stall the mission; `encoding` names the payload's format.
+    pub async fn observer_publisher(
+        &self,
+        key: String,
+        encoding: Encoding,
+    ) -> Result<ObserverPub, BusError> {
+        let publisher = self
+            .session
+            .declare_publisher(key)
+            .congestion_control(CongestionControl::Drop)
+            .priority(Priority::DataLow)
+            .encoding(encoding)
+            .await
+            .map_err(zerr)?;
+        let watched = Arc::new(AtomicBool::new(false));
+        let w = watched.clone();
+        let listener = publisher
+            .matching_listener()
+            .callback(move |m| w.store(m.matching(), Ordering::Relaxed))
+            .await
+            .map_err(zerr)?;
+        Ok(ObserverPub {
+            publisher,
+            watched,
+            _listener: listener,
+        })
     }
 
     /// Frames rejected so far, by reason.
@@ -249,6 +294,29 @@ fn reject(counts: &Mutex<RejectCounts>, key: &str, r: &Reject) {
     let n = c.total();
     if n <= 5 || n % 1000 == 0 {
         tracing::warn!(key, total_rejected = n, "dropped a frame: {r}");
+    }
+}
+
+/// The payload encoding of telemetry.
+pub const JSON: Encoding = Encoding::APPLICATION_JSON;
+
+/// A publisher for anyone who watches: plain bytes (no frame header: observers are any Zenoh
+/// client), never blocking the mission.
+pub struct ObserverPub {
+    publisher: zenoh::pubsub::Publisher<'static>,
+    watched: Arc<AtomicBool>,
+    _listener: zenoh::matching::MatchingListener<()>,
+}
+
+impl ObserverPub {
+    /// Whether some subscriber matches (nothing need be built otherwise).
+    pub fn watched(&self) -> bool {
+        self.watched.load(Ordering::Relaxed)
+    }
+
+    /// Publishes `payload`; a failure loses it for observers only.
+    pub async fn put(&self, payload: String) {
+        let _ = self.publisher.put(payload).await;
     }
 }
 

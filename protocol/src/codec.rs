@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// Bumped whenever the bytes of any message change meaning.
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// Largest frame accepted, bytes. A tick's messages are tens of bytes; plans are the largest.
 pub const MAX_FRAME: usize = 1 << 20;
@@ -87,6 +87,15 @@ impl RejectCounts {
 
     pub fn total(&self) -> u64 {
         self.oversized + self.garbage + self.version + self.mission + self.role
+    }
+
+    /// Adds another process's counts.
+    pub fn add(&mut self, o: &RejectCounts) {
+        self.oversized += o.oversized;
+        self.garbage += o.garbage;
+        self.version += o.version;
+        self.mission += o.mission;
+        self.role += o.role;
     }
 }
 

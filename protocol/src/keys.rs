@@ -74,7 +74,7 @@ impl Keys {
     }
     /// All liveliness tokens of this mission.
     pub fn alive_all(&self) -> String {
-        format!("{}/alive/*", self.root)
+        format!("{}/alive/*/*", self.root)
     }
     /// Benchmark: the pinger's pings.
     pub fn bench_ping(&self) -> String {
@@ -84,9 +84,10 @@ impl Keys {
     pub fn bench_pong(&self) -> String {
         format!("{}/bench/pong", self.root)
     }
-    /// Liveliness token of `role` (one per role and mission).
-    pub fn alive(&self, role: crate::codec::Role) -> String {
-        format!("{}/alive/{}", self.root, role.as_str())
+    /// Liveliness token of one process claiming `role`: the instance number tells two
+    /// claimants of the same role apart (docs/protocol.md).
+    pub fn alive(&self, role: crate::codec::Role, instance: u64) -> String {
+        format!("{}/alive/{}/{instance:016x}", self.root, role.as_str())
     }
 }
 
@@ -107,7 +108,7 @@ mod tests {
             k.site(),
             k.ugv_status(),
             k.telemetry(),
-            k.alive(Role::Ugv),
+            k.alive(Role::Ugv, 7),
         ] {
             assert!(key.starts_with("tether/run-7/"), "{key}");
         }

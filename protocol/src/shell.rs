@@ -13,6 +13,8 @@ pub enum ShellError {
     Join(String),
     /// A peer disappeared.
     Lost(Role),
+    /// Another process already holds this process's role in the mission.
+    Duplicate { role: Role, mission: String },
 }
 
 impl std::fmt::Display for ShellError {
@@ -20,27 +22,124 @@ impl std::fmt::Display for ShellError {
         match self {
             ShellError::Join(w) => write!(f, "{w}"),
             ShellError::Lost(r) => write!(f, "lost the {} process", r.as_str()),
+            ShellError::Duplicate { role, mission } => write!(
+                f,
+                "another {} process is already in mission {mission:?}: refusing to start a second one (pick another --mission, or stop the other)",
+                role.as_str()
+            ),
         }
     }
 }
 
-/// Waits until every role in `need` has announced itself.
+impl ShellError {
+    /// A duplicate role is the user's mistake (2); the rest is infrastructure (3).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            ShellError::Duplicate { .. } => crate::exit::USAGE,
+            _ => crate::exit::INFRA,
+        }
+    }
+}
+
+/// What the liveliness tokens say, per role: which process this one works with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PeerChange {
+    /// A process took up a role nobody held (first sight, or after a loss).
+    Joined(Role),
+    /// The process holding a role is gone.
+    Lost(Role),
+    /// Another process claims a role already held (this process's own included).
+    Duplicate(Role),
+}
+
+/// Binds each role to the first process seen holding it; later claimants are duplicates and
+/// their comings and goings change nothing.
+pub struct Peers {
+    rx: UnboundedReceiver<PeerEvent>,
+    me: (Role, u64),
+    bound: [Option<u64>; 3],
+}
+
+fn slot(r: Role) -> usize {
+    match r {
+        Role::World => 0,
+        Role::Uav => 1,
+        Role::Ugv => 2,
+    }
+}
+
+impl Peers {
+    pub fn new(rx: UnboundedReceiver<PeerEvent>, me: Role, instance: u64) -> Self {
+        Self {
+            rx,
+            me: (me, instance),
+            bound: [None; 3],
+        }
+    }
+
+    fn apply(&mut self, ev: PeerEvent) -> Option<PeerChange> {
+        match ev {
+            PeerEvent::Alive(r, i) if (r, i) == self.me => None,
+            PeerEvent::Alive(r, _) if r == self.me.0 => Some(PeerChange::Duplicate(r)),
+            PeerEvent::Alive(r, i) => match self.bound[slot(r)] {
+                None => {
+                    self.bound[slot(r)] = Some(i);
+                    Some(PeerChange::Joined(r))
+                }
+                Some(b) if b == i => None,
+                Some(_) => Some(PeerChange::Duplicate(r)),
+            },
+            PeerEvent::Lost(r, i) if self.bound[slot(r)] == Some(i) => {
+                self.bound[slot(r)] = None;
+                Some(PeerChange::Lost(r))
+            }
+            PeerEvent::Lost(..) => None,
+        }
+    }
+
+    /// The next change that matters (`None`: the bus is gone).
+    pub async fn next(&mut self) -> Option<PeerChange> {
+        loop {
+            let ev = self.rx.recv().await?;
+            if let Some(c) = self.apply(ev) {
+                return Some(c);
+            }
+        }
+    }
+
+    fn has(&self, r: Role) -> bool {
+        self.bound[slot(r)].is_some()
+    }
+}
+
+/// The mission's processes as `bus`'s process sees them.
+pub async fn peers(bus: &Bus) -> Result<Peers, crate::bus::BusError> {
+    Ok(Peers::new(bus.watch_peers().await?, bus.role, bus.instance))
+}
+
+/// Waits until every role in `need` is held, then a moment more for tokens still on their way;
+/// refuses when another process already holds this one's role.
 pub async fn wait_for_peers(
-    peers: &mut UnboundedReceiver<PeerEvent>,
+    peers: &mut Peers,
     need: &[Role],
     timeout: Duration,
+    mission: &str,
 ) -> Result<(), ShellError> {
     let deadline = Instant::now() + timeout;
-    let mut seen: Vec<Role> = Vec::new();
-    while !need.iter().all(|r| seen.contains(r)) {
+    let duplicate = |r: Role| ShellError::Duplicate {
+        role: r,
+        mission: mission.to_string(),
+    };
+    let me = peers.me.0;
+    while !need.iter().all(|&r| peers.has(r)) {
         let left = deadline.saturating_duration_since(Instant::now());
-        match tokio::time::timeout(left, peers.recv()).await {
-            Ok(Some(PeerEvent::Alive(r))) => seen.push(r),
-            Ok(Some(PeerEvent::Lost(r))) => seen.retain(|&x| x != r),
+        match tokio::time::timeout(left, peers.next()).await {
+            Ok(Some(PeerChange::Duplicate(r))) if r == me => return Err(duplicate(r)),
+            Ok(Some(_)) => {}
             Ok(None) | Err(_) => {
                 let missing: Vec<&str> = need
                     .iter()
-                    .filter(|r| !seen.contains(r))
+                    .filter(|&&r| !peers.has(r))
                     .map(|r| r.as_str())
                     .collect();
                 return Err(ShellError::Join(format!(
@@ -51,8 +150,18 @@ pub async fn wait_for_peers(
             }
         }
     }
+    // The holder of this role may be reachable only through a peer met a moment ago.
+    let settle = Instant::now() + SETTLE;
+    while let Ok(Some(c)) = tokio::time::timeout_at(settle.into(), peers.next()).await {
+        if c == PeerChange::Duplicate(me) {
+            return Err(duplicate(me));
+        }
+    }
     Ok(())
 }
+
+/// How long a joining process listens for another holder of its role after meeting the others.
+const SETTLE: Duration = Duration::from_millis(150);
 
 /// Waits until each publisher has a matched subscriber.
 pub async fn wait_matched(pubs: &[&Pub], timeout: Duration) -> Result<(), ShellError> {
@@ -157,7 +266,7 @@ pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
             .subscribe::<A::PeerIn>(A::peer_in_key(&k), A::PEER)
             .await?;
         let end = bus.subscribe::<End>(k.end(), Role::World).await?;
-        let peers = bus.watch_peers().await?;
+        let peers = peers(&bus).await?;
         let cmd = bus.publisher(A::cmd_key(&k)).await?;
         let peer_out = bus.publisher(A::peer_out_key(&k)).await?;
         let ack = bus.publisher(k.ack(role)).await?;
@@ -169,7 +278,7 @@ pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
         mut obs_rx,
         peer_in,
         mut end_rx,
-        mut peers,
+        peers,
         mut cmd_pub,
         mut peer_pub,
         mut ack_pub,
@@ -177,16 +286,17 @@ pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
         Ok(x) => x,
         Err(e) => return agent_fail(role, exit::INFRA, e),
     };
+    let mut peers = peers;
     let join = Duration::from_secs_f64(args.join_timeout);
-    if let Err(e) = wait_for_peers(&mut peers, &[Role::World, A::PEER], join).await {
-        return agent_fail(role, exit::INFRA, e);
+    if let Err(e) = wait_for_peers(&mut peers, &[Role::World, A::PEER], join, &bus.mission).await {
+        return agent_fail(role, e.exit_code(), e);
     }
     if let Err(e) = wait_matched(&[&cmd_pub, &peer_pub, &ack_pub], join).await {
         return agent_fail(role, exit::INFRA, e);
     }
     let spec = tokio::select! {
         Some((_, s)) = spec_rx.recv() => s,
-        Some(PeerEvent::Lost(r)) = peers.recv() => return agent_fail(role, exit::INFRA, ShellError::Lost(r)),
+        Some(PeerChange::Lost(r)) = peers.next() => return agent_fail(role, exit::INFRA, ShellError::Lost(r)),
         _ = tokio::time::sleep(join) => return agent_fail(role, exit::INFRA, "no mission spec from the world"),
     };
     if spec.version != crate::VERSION {
@@ -252,11 +362,11 @@ pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
                 }
             }
             Some((_, end)) = end_rx.recv() => {
-                let _ = ack_pub.send(0, 0.0, &Ack).await;
+                let _ = ack_pub.send(0, 0.0, &Ack { rejected: bus.rejects() }).await;
                 // Stay until the world has gone (it waits for our ack), at most 2 s.
                 let _ = tokio::time::timeout(Duration::from_secs(2), async {
-                    while let Some(ev) = peers.recv().await {
-                        if ev == PeerEvent::Lost(Role::World) {
+                    while let Some(c) = peers.next().await {
+                        if c == PeerChange::Lost(Role::World) {
                             break;
                         }
                     }
@@ -266,13 +376,21 @@ pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
                 report_rss(&format!("{}-agent", role.as_str()));
                 return end.exit_code;
             }
-            Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {
-                // In real time the other agent may die and be restarted; the mission goes on
-                // (the planner's bounds cover its silence). Without the world nothing can.
-                if r == Role::World || spec.mode == Mode::Lockstep {
-                    return agent_fail(role, exit::INFRA, ShellError::Lost(r));
+            Some(c) = peers.next() => match c {
+                PeerChange::Lost(r) => {
+                    // In real time the other agent may die and be restarted; the mission goes
+                    // on (the planner's bounds cover its silence). Without the world nothing can.
+                    if r == Role::World || spec.mode == Mode::Lockstep {
+                        return agent_fail(role, exit::INFRA, ShellError::Lost(r));
+                    }
+                    crate::say!("{}-agent: lost the {} process; going on", role.as_str(), r.as_str());
                 }
-                crate::say!("{}-agent: lost the {} process; going on", role.as_str(), r.as_str());
+                PeerChange::Duplicate(r) => crate::say!(
+                    "{}-agent: a second {} process appeared in this mission; it must refuse to start, this one carries on",
+                    role.as_str(),
+                    r.as_str()
+                ),
+                PeerChange::Joined(_) => {}
             },
         }
     }
@@ -301,15 +419,11 @@ impl<O: Clone, T: Clone> Inbox<O, T> {
     }
 
     /// Waits until `expected` messages have arrived (the lockstep barrier).
-    async fn fill_to(
-        &mut self,
-        expected: u64,
-        peers: &mut UnboundedReceiver<PeerEvent>,
-    ) -> Result<(), ShellError> {
+    async fn fill_to(&mut self, expected: u64, peers: &mut Peers) -> Result<(), ShellError> {
         while self.received < expected {
             tokio::select! {
                 Some(m) = self.rx.recv() => self.arrived(m),
-                Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {
+                Some(c) = peers.next() => if let PeerChange::Lost(r) = c {
                     return Err(ShellError::Lost(r));
                 },
             }

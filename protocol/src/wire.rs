@@ -81,9 +81,12 @@ pub struct End {
     pub exit_code: u8,
 }
 
-/// agent -> world: the end was received (so the world may close its session).
+/// agent -> world: the end was received (so the world may close its session), with the frames
+/// this agent rejected, for the summary.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Ack;
+pub struct Ack {
+    pub rejected: crate::codec::RejectCounts,
+}
 
 /// A stable 64-bit FNV-1a hash of the spec's encoding: the same spec hashes the same in every
 /// process of the same build.

@@ -50,3 +50,137 @@ pub fn stdout(o: &Output) -> String {
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// A free TCP port on loopback (bound, then released for a process to take).
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free port")
+}
+
+/// Where one process of a hand-started mission runs: a command prefix (e.g. `ip netns exec
+/// NS`, or nothing) and the endpoint it listens on.
+#[derive(Debug, Clone)]
+pub struct Host {
+    pub wrap: Vec<String>,
+    /// e.g. `tcp/10.0.0.1:7447`
+    pub endpoint: String,
+}
+
+impl Host {
+    /// A process on this machine, listening on a free loopback port.
+    pub fn local() -> Self {
+        Host {
+            wrap: Vec::new(),
+            endpoint: format!("tcp/127.0.0.1:{}", free_port()),
+        }
+    }
+}
+
+/// The three processes of a mission started by hand, as a user would on three machines: each
+/// listens on its own host's endpoint, the UAV connects to the world, the UGV to both.
+pub struct Mission {
+    pub world: std::process::Child,
+    pub uav: std::process::Child,
+    pub ugv: std::process::Child,
+}
+
+/// Starts `tether world SCENARIO` with `world_args`, then both agents, all with `common`
+/// flags (e.g. `--mission`, `--mode`, `--zenoh-config`). The world's stdout is piped.
+pub fn start_mission(
+    bin: &str,
+    scenario: &str,
+    world_args: &[String],
+    common: &[String],
+    hosts: [&Host; 3],
+) -> Mission {
+    let spawn = |host: &Host, args: Vec<String>, piped: bool| {
+        let mut argv: Vec<String> = host.wrap.clone();
+        argv.push(bin.to_string());
+        argv.extend(args);
+        argv.extend(common.iter().cloned());
+        let mut c = Command::new(&argv[0]);
+        c.args(&argv[1..])
+            .current_dir(workspace_root())
+            .stdin(std::process::Stdio::null())
+            .stdout(if piped {
+                std::process::Stdio::piped()
+            } else {
+                std::process::Stdio::null()
+            })
+            .stderr(std::process::Stdio::piped());
+        c.spawn().expect("a process starts")
+    };
+    let [w, a, g] = hosts;
+    let s = |x: &str| x.to_string();
+    let mut wa = vec![s("world"), s(scenario), s("--listen"), w.endpoint.clone()];
+    wa.extend(world_args.iter().cloned());
+    let world = spawn(w, wa, true);
+    let uav = spawn(
+        a,
+        vec![
+            s("agent"),
+            s("uav"),
+            s("--listen"),
+            a.endpoint.clone(),
+            s("--connect"),
+            w.endpoint.clone(),
+        ],
+        false,
+    );
+    let ugv = spawn(
+        g,
+        vec![
+            s("agent"),
+            s("ugv"),
+            s("--listen"),
+            g.endpoint.clone(),
+            s("--connect"),
+            w.endpoint.clone(),
+            s("--connect"),
+            a.endpoint.clone(),
+        ],
+        false,
+    );
+    Mission { world, uav, ugv }
+}
+
+impl Mission {
+    /// Waits for all three (at most `timeout`, then kills them): outputs of world, UAV, UGV.
+    pub fn finish(mut self, timeout: std::time::Duration) -> [Output; 3] {
+        let deadline = std::time::Instant::now() + timeout;
+        loop {
+            let done = [&mut self.world, &mut self.uav, &mut self.ugv]
+                .into_iter()
+                .all(|c| c.try_wait().ok().flatten().is_some());
+            if done || std::time::Instant::now() >= deadline {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let take = |c: &mut std::process::Child| {
+            let _ = c.kill();
+            let _ = c.wait();
+            let mut out = Vec::new();
+            let mut err = Vec::new();
+            use std::io::Read;
+            if let Some(mut s) = c.stdout.take() {
+                let _ = s.read_to_end(&mut out);
+            }
+            if let Some(mut s) = c.stderr.take() {
+                let _ = s.read_to_end(&mut err);
+            }
+            Output {
+                status: c.wait().expect("reaped"),
+                stdout: out,
+                stderr: err,
+            }
+        };
+        [
+            take(&mut self.world),
+            take(&mut self.uav),
+            take(&mut self.ugv),
+        ]
+    }
+}

@@ -10,12 +10,12 @@ use crate::stats::{MissionStatus, summary_json};
 use crate::{Scenario, World};
 use clap::Args;
 use planner_core::online::UavAction;
-use protocol::bus::PeerEvent;
+use protocol::bus::{JSON, ObserverPub};
 use protocol::cli::NetArgs;
 use protocol::codec::Role;
 use protocol::exit;
 use protocol::links::WorldLinks;
-use protocol::shell::{wait_for_peers, wait_matched};
+use protocol::shell::{PeerChange, wait_for_peers, wait_matched};
 use protocol::wire::{Ack, End, FromUav, FromUgv, Mode, SpecMsg, ToUav, ToUgv, spec_hash};
 use protocol::{UavCommand, UgvCommand};
 use std::path::PathBuf;
@@ -113,14 +113,15 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         let ugv_cmds = bus.subscribe::<FromUgv>(k.ugv_command(), Role::Ugv).await?;
         let uav_acks = bus.subscribe::<Ack>(k.ack(Role::Uav), Role::Uav).await?;
         let ugv_acks = bus.subscribe::<Ack>(k.ack(Role::Ugv), Role::Ugv).await?;
-        let peers = bus.watch_peers().await?;
+        let peers = protocol::shell::peers(&bus).await?;
         let spec = bus.publisher(k.spec()).await?;
         let to_uav = bus.publisher(k.uav_observation()).await?;
         let to_ugv = bus.publisher(k.ugv_observation()).await?;
         let end = bus.publisher(k.end()).await?;
+        let telemetry = bus.observer_publisher(k.telemetry(), JSON).await?;
         bus.announce().await?;
         Ok::<_, protocol::bus::BusError>((
-            uav_cmds, ugv_cmds, uav_acks, ugv_acks, peers, spec, to_uav, to_ugv, end,
+            uav_cmds, ugv_cmds, uav_acks, ugv_acks, peers, spec, to_uav, to_ugv, end, telemetry,
         ))
     };
     let (
@@ -128,19 +129,27 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         mut ugv_cmds,
         mut uav_acks,
         mut ugv_acks,
-        mut peers,
+        peers,
         mut spec_pub,
         mut to_uav,
         mut to_ugv,
         mut end_pub,
+        telemetry,
     ) = match setup.await {
         Ok(x) => x,
         Err(e) => return infra(e),
     };
+    let mut peers = peers;
     let join = Duration::from_secs_f64(args.join_timeout);
-    if let Err(e) = wait_for_peers(&mut peers, &[Role::Uav, Role::Ugv], join).await {
-        return infra(e);
+    if let Err(e) = wait_for_peers(&mut peers, &[Role::Uav, Role::Ugv], join, &bus.mission).await {
+        protocol::say!("world-sim: {e}");
+        return e.exit_code();
     }
+    let mut tee = TelemetrySink {
+        inner: sink,
+        telemetry,
+        pending: Vec::new(),
+    };
     if let Err(e) = wait_matched(&[&spec_pub, &to_uav, &to_ugv, &end_pub], join).await {
         return infra(e);
     }
@@ -159,7 +168,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     if let Err(e) = spec_pub.send(0, 0.0, &msg).await {
         return infra(e);
     }
-    world.start(protocol::VERSION, sink);
+    world.start(protocol::VERSION, &mut tee);
     let mut links = WorldLinks::new(world.faults(), scenario.sim.dt);
     let started = Instant::now();
     if args.net.mode == Mode::Realtime {
@@ -235,7 +244,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
                             links.ugv_command(n, m.command);
                             got_ugv = true;
                         },
-                        Some(ev) = peers.recv() => if let PeerEvent::Lost(r) = ev {
+                        Some(c) = peers.next() => if let PeerChange::Lost(r) = c {
                             gone = Some(r);
                             break;
                         },
@@ -267,8 +276,8 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
                             links.radio_sent(sent, uav_sent, ugv_sent);
                             got_ugv |= h.tick == n;
                         }
-                        Some(ev) = peers.recv() => match ev {
-                            PeerEvent::Lost(Role::Ugv) => {
+                        Some(c) = peers.next() => match c {
+                            PeerChange::Lost(Role::Ugv) => {
                                 protocol::say!(
                                     "world-sim: lost the ugv-agent at t = {:.2} s sim; the UGV holds still until one joins",
                                     world.clock().now()
@@ -276,8 +285,8 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
                                 ugv_alive = false;
                                 got_ugv = true;
                             }
-                            PeerEvent::Lost(r) => { gone = Some(r); break; }
-                            PeerEvent::Alive(Role::Ugv) if !ugv_alive => {
+                            PeerChange::Lost(r) => { gone = Some(r); break; }
+                            PeerChange::Joined(Role::Ugv) if !ugv_alive => {
                                 // A new UGV agent: it needs the mission, then its pose comes with
                                 // the next observation and its site from the UAV's re-sends.
                                 if let Err(e) = spec_pub.send(n, t, &msg).await {
@@ -291,7 +300,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
                                 links.agent_restarted(false);
                                 ugv_alive = true;
                             }
-                            PeerEvent::Alive(_) => {}
+                            PeerChange::Joined(_) | PeerChange::Duplicate(_) => {}
                         },
                         _ = tokio::time::sleep_until(next_due.into()) => break,
                     }
@@ -305,7 +314,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
                 world.clock().now()
             );
             protocol::say!("world-sim: {reason}: the mission cannot go on");
-            world.end_lost(&reason, sink);
+            world.end_lost(&reason, &mut tee);
             break;
         }
         let (action, cmd) = links.commands(n);
@@ -319,7 +328,8 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
             ugv_cmd = still;
         }
         uav_cmd.tick = n;
-        let done = world.step(&uav_cmd, &ugv_cmd, links.take_faults(), sink);
+        let done = world.step(&uav_cmd, &ugv_cmd, links.take_faults(), &mut tee);
+        tee.publish().await;
         if last_progress.elapsed() >= Duration::from_secs(2) {
             last_progress = Instant::now();
             protocol::say!(
@@ -350,16 +360,26 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         .await;
     // Acknowledged ends let every process exit knowing the others heard it.
     let deadline = tokio::time::Instant::now() + Duration::from_secs(2);
-    let (mut a, mut b) = (false, false);
-    while !(a && b) {
+    let (mut a, mut b) = (None, None);
+    while a.is_none() || b.is_none() {
         tokio::select! {
-            Some(_) = uav_acks.recv(), if !a => a = true,
-            Some(_) = ugv_acks.recv(), if !b => b = true,
+            Some((_, m)) = uav_acks.recv(), if a.is_none() => a = Some(m.rejected),
+            Some((_, m)) = ugv_acks.recv(), if b.is_none() => b = Some(m.rejected),
             _ = tokio::time::sleep_until(deadline) => break,
         }
     }
-    let mut v = summary_json(&summary, wall * 1e3, bus.rejects());
+    // Frames rejected anywhere in the mission: the world's and what the agents report.
+    let mine = bus.rejects();
+    let mut all = mine;
+    for r in [a, b].iter().flatten() {
+        all.add(r);
+    }
+    let mut v = summary_json(&summary, wall * 1e3, all);
     let map = v.as_object_mut().expect("an object");
+    map.insert(
+        "rejected_by".into(),
+        serde_json::json!({ "world": mine, "uav": a, "ugv": b }),
+    );
     map.insert("mode".into(), serde_json::json!(args.net.mode.as_str()));
     map.insert(
         "rtf".into(),
@@ -373,4 +393,38 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     bus.close().await;
     protocol::shell::report_rss("world-sim");
     code
+}
+
+/// The world's sink in a process: the log (file or nothing) and, while watched, telemetry.
+struct TelemetrySink<'a> {
+    inner: &'a mut dyn EventSink,
+    telemetry: ObserverPub,
+    pending: Vec<String>,
+}
+
+impl EventSink for TelemetrySink<'_> {
+    fn wants_states(&self) -> bool {
+        self.inner.wants_states() || self.telemetry.watched()
+    }
+
+    fn emit(&mut self, t: f64, event: protocol::Event) {
+        if self.telemetry.watched() {
+            let line = protocol::LogLine { t, event };
+            if let Ok(s) = serde_json::to_string(&line) {
+                self.pending.push(s);
+            }
+            self.inner.emit(t, line.event);
+        } else {
+            self.inner.emit(t, event);
+        }
+    }
+}
+
+impl TelemetrySink<'_> {
+    /// Publishes what the last tick logged. A failed put loses a line for observers only.
+    async fn publish(&mut self) {
+        for line in self.pending.drain(..) {
+            self.telemetry.put(line).await;
+        }
+    }
 }

@@ -1,0 +1,458 @@
+//! One Zenoh network, shared: observers watching a mission's telemetry (a plain Zenoh session,
+//! and the README's Python snippet), garbage thrown at a mission's keys, two missions side by
+//! side, and a second process claiming a role that is taken.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+use tests::{Host, Mission, run_cli, start_mission, stderr, stdout, workspace_root};
+
+const BIN: &str = env!("CARGO_BIN_EXE_tether-under-test");
+
+/// One mission at a time: they share the machine's two cores with the real-time ones.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn out_dir() -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("network");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(x: &str) -> String {
+    x.to_string()
+}
+
+fn common(mission: &str, mode: &str) -> Vec<String> {
+    vec![s("--mission"), s(mission), s("--mode"), s(mode)]
+}
+
+/// The paper's scenario with its points replaced by `targets`.
+fn scenario(name: &str, targets: &str) -> PathBuf {
+    let t = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
+    let start = t.find("points = [").unwrap();
+    let end = t.find("]\n\n[processing]").unwrap() + 2;
+    let p = out_dir().join(format!("{name}.toml"));
+    std::fs::write(&p, format!("{}{targets}{}", &t[..start], &t[end..])).unwrap();
+    p
+}
+
+fn short() -> PathBuf {
+    scenario("short", "points = [[5.0, 40.0], [12.0, 8.0], [40.0, 12.0]]")
+}
+
+/// `tether sim`'s log for a scenario and seed.
+fn sim_log(scenario: &Path, seed: &str) -> Vec<u8> {
+    let log = out_dir().join(format!(
+        "sim-{}-{seed}.jsonl",
+        scenario.file_stem().unwrap().to_string_lossy()
+    ));
+    let o = run_cli(
+        BIN,
+        &[
+            "sim",
+            scenario.to_str().unwrap(),
+            "--seed",
+            seed,
+            "--events",
+            log.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.code().is_some_and(|c| c <= 1), "{}", stderr(&o));
+    std::fs::read(&log).unwrap()
+}
+
+fn summary(o: &std::process::Output) -> Value {
+    serde_json::from_str(stdout(o).lines().last().expect("a summary")).expect("JSON")
+}
+
+/// A plain Zenoh peer (what any client would open), listening on `listen`.
+async fn plain_session(listen: &str, connect: &[&str]) -> zenoh::Session {
+    let mut c = zenoh::Config::default();
+    c.insert_json5("mode", "\"peer\"").unwrap();
+    c.insert_json5("scouting/multicast/enabled", "false")
+        .unwrap();
+    c.insert_json5("listen/endpoints", &format!("[{listen:?}]"))
+        .unwrap();
+    let list: Vec<String> = connect.iter().map(|e| format!("{e:?}")).collect();
+    c.insert_json5("connect/endpoints", &format!("[{}]", list.join(",")))
+        .unwrap();
+    zenoh::open(c).await.expect("a plain session opens")
+}
+
+fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .unwrap()
+}
+
+/// `got` appears in `all` in order (telemetry may drop lines, never invent or reorder them).
+fn is_subsequence(got: &[String], all: &[&str]) -> bool {
+    let mut it = all.iter();
+    got.iter().all(|g| it.any(|a| a == g))
+}
+
+#[test]
+fn telemetry_reaches_a_plain_zenoh_subscriber_as_the_log_lines() {
+    let _serial = serial();
+    let mission = format!("tele-{}", std::process::id());
+    let log = out_dir().join("tele.jsonl");
+    let observer = Host::local();
+    let rt = runtime();
+    let (session, rx) = rt.block_on(async {
+        let session = plain_session(&observer.endpoint, &[]).await;
+        let (tx, rx) = std::sync::mpsc::channel();
+        let sub = session
+            .declare_subscriber(format!("tether/{mission}/telemetry/events"))
+            .callback(move |sample| {
+                let json = sample.encoding() == &zenoh::bytes::Encoding::APPLICATION_JSON;
+                let text = sample.payload().try_to_string().map(|s| s.into_owned());
+                let _ = tx.send((json, text.unwrap_or_default()));
+            })
+            .await
+            .unwrap();
+        (session, (rx, sub))
+    });
+    let (w, a, g) = (Host::local(), Host::local(), Host::local());
+    let m = start_mission(
+        BIN,
+        short().to_str().unwrap(),
+        &[
+            s("--rtf"),
+            s("10"),
+            s("--events"),
+            s(log.to_str().unwrap()),
+            s("--connect"),
+            observer.endpoint.clone(),
+        ],
+        &common(&mission, "realtime"),
+        [&w, &a, &g],
+    );
+    let [wo, ao, go] = m.finish(Duration::from_secs(120));
+    assert_eq!(wo.status.code(), Some(0), "{}", stderr(&wo));
+    assert_eq!((ao.status.code(), go.status.code()), (Some(0), Some(0)));
+    std::thread::sleep(Duration::from_millis(300));
+    let (rx, sub) = rx;
+    let got: Vec<(bool, String)> = rx.try_iter().collect();
+    drop(sub);
+    rt.block_on(async { session.close().await }).unwrap();
+    let text = std::fs::read_to_string(&log).unwrap();
+    let all: Vec<&str> = text.lines().collect();
+    assert!(
+        got.iter().all(|(json, _)| *json),
+        "encoding application/json"
+    );
+    let lines: Vec<String> = got.into_iter().map(|(_, l)| l).collect();
+    for l in &lines {
+        let _: protocol::LogLine = serde_json::from_str(l).expect("a log line");
+    }
+    assert!(
+        is_subsequence(&lines, &all),
+        "telemetry lines are the log's, in order"
+    );
+    assert!(
+        lines.len() * 10 >= all.len() * 9,
+        "{} of {} lines arrived",
+        lines.len(),
+        all.len()
+    );
+    assert!(lines.last().unwrap().contains(r#""kind":"mission_end""#));
+}
+
+fn have_python_zenoh() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import zenoh"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        if std::env::var("TETHER_REQUIRE_PYZENOH").as_deref() == Ok("1") {
+            panic!("python3 with eclipse-zenoh is required (TETHER_REQUIRE_PYZENOH=1)");
+        }
+        eprintln!("SKIPPED: python3 cannot import zenoh (pip install eclipse-zenoh==1.10.2)");
+    }
+    ok
+}
+
+#[test]
+fn the_readme_python_snippet_watches_a_live_mission() {
+    if !have_python_zenoh() {
+        return;
+    }
+    let _serial = serial();
+    let mission = format!("py-{}", std::process::id());
+    let log = out_dir().join("py.jsonl");
+    let (w, a, g) = (Host::local(), Host::local(), Host::local());
+    let mut py = Command::new("python3")
+        .args(["examples/watch.py", &mission, &w.endpoint])
+        .current_dir(workspace_root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read as it prints: the pipe would fill and stall it otherwise.
+    let mut py_out = py.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        use std::io::Read;
+        let _ = py_out.read_to_string(&mut s);
+        s
+    });
+    let m = start_mission(
+        BIN,
+        short().to_str().unwrap(),
+        &[s("--rtf"), s("10"), s("--events"), s(log.to_str().unwrap())],
+        &common(&mission, "realtime"),
+        [&w, &a, &g],
+    );
+    let [wo, _, _] = m.finish(Duration::from_secs(120));
+    assert_eq!(wo.status.code(), Some(0), "{}", stderr(&wo));
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while py.try_wait().unwrap().is_none() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let _ = py.kill();
+    let out = py.wait_with_output().unwrap();
+    let text_out = reader.join().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed: Vec<String> = text_out.lines().map(str::to_string).collect();
+    let text = std::fs::read_to_string(&log).unwrap();
+    let all: Vec<&str> = text.lines().collect();
+    assert!(
+        is_subsequence(&printed, &all),
+        "the snippet prints the log's lines"
+    );
+    assert!(
+        printed.len() * 10 >= all.len() * 9,
+        "{} of {}",
+        printed.len(),
+        all.len()
+    );
+    assert!(printed.last().unwrap().contains("mission_end"));
+}
+
+/// Frames that must all be rejected: (what, key suffix, bytes).
+fn bad_frames(mission: &str) -> Vec<(&'static str, String, Vec<u8>)> {
+    use protocol::codec::{Header, PROTOCOL_VERSION, Role, encode};
+    let header = |version, mission: &str, sender| Header {
+        version,
+        mission: mission.to_string(),
+        sender,
+        seq: 1,
+        tick: 0,
+        sim_time: 0.0,
+    };
+    let ack = protocol::wire::Ack {
+        rejected: Default::default(),
+    };
+    let k = |suffix: &str| format!("tether/{mission}/{suffix}");
+    let mut v = Vec::new();
+    for key in [
+        "uav/cmd",
+        "ugv/cmd",
+        "uav/site",
+        "ugv/status",
+        "world/obs/uav",
+    ] {
+        v.push(("garbage", k(key), b"\xff\x00 not a frame \x13\x37".to_vec()));
+        v.push((
+            "version",
+            k(key),
+            encode(&header(PROTOCOL_VERSION + 1, mission, Role::Uav), &ack),
+        ));
+        v.push((
+            "mission",
+            k(key),
+            encode(
+                &header(PROTOCOL_VERSION, "another-mission", Role::Uav),
+                &ack,
+            ),
+        ));
+        v.push((
+            "oversized",
+            k(key),
+            vec![0u8; protocol::codec::MAX_FRAME + 1],
+        ));
+    }
+    // A sender that does not publish on that key.
+    v.push((
+        "role",
+        k("uav/cmd"),
+        encode(&header(PROTOCOL_VERSION, mission, Role::Ugv), &ack),
+    ));
+    v.push((
+        "role",
+        k("uav/site"),
+        encode(&header(PROTOCOL_VERSION, mission, Role::World), &ack),
+    ));
+    v
+}
+
+#[test]
+fn garbage_on_the_mission_keys_is_counted_and_changes_nothing() {
+    let _serial = serial();
+    let mission = format!("bad-{}", std::process::id());
+    let sc = scenario("bad", "random = 60");
+    let log = out_dir().join("bad.jsonl");
+    let injector = Host::local();
+    let rt = runtime();
+    let session = rt.block_on(plain_session(&injector.endpoint, &[]));
+    let (w, a, g) = (Host::local(), Host::local(), Host::local());
+    let m = start_mission(
+        BIN,
+        sc.to_str().unwrap(),
+        &[
+            s("--seed"),
+            s("3"),
+            s("--events"),
+            s(log.to_str().unwrap()),
+            s("--connect"),
+            injector.endpoint.clone(),
+        ],
+        &common(&mission, "lockstep"),
+        [&w, &a, &g],
+    );
+    // Throw every bad frame at the keys while the mission runs.
+    let frames = bad_frames(&mission);
+    let Mission {
+        mut world,
+        uav,
+        ugv,
+    } = m;
+    let thrown = rt.block_on(async {
+        let mut n = 0u64;
+        let start = Instant::now();
+        while world.try_wait().unwrap().is_none() && start.elapsed() < Duration::from_secs(120) {
+            for (_, key, bytes) in &frames {
+                session.put(key, bytes.clone()).await.unwrap();
+                n += 1;
+            }
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+        n
+    });
+    let [wo, ao, go] = Mission { world, uav, ugv }.finish(Duration::from_secs(30));
+    rt.block_on(async { session.close().await }).unwrap();
+    assert!(thrown > 0);
+    assert!(wo.status.code().is_some_and(|c| c <= 1), "{}", stderr(&wo));
+    assert!(ao.status.code().is_some_and(|c| c <= 1) && go.status.code().is_some_and(|c| c <= 1));
+    let sum = summary(&wo);
+    for what in ["garbage", "version", "mission", "oversized", "role"] {
+        let n = sum["rejected"][what].as_u64().unwrap();
+        assert!(n > 0, "{what} frames counted: {}", sum["rejected"]);
+    }
+    for role in ["world", "uav", "ugv"] {
+        assert!(
+            sum["rejected_by"][role].is_object(),
+            "{}",
+            sum["rejected_by"]
+        );
+    }
+    assert!(
+        std::fs::read(&log).unwrap() == sim_log(&sc, "3"),
+        "the mission's log is unchanged by the garbage"
+    );
+}
+
+#[test]
+fn two_missions_on_one_network_run_as_if_alone() {
+    let _serial = serial();
+    let pid = std::process::id();
+    let paper = workspace_root().join("scenarios/paper.toml");
+    let hosts: Vec<Host> = (0..6).map(|_| Host::local()).collect();
+    let logs = [out_dir().join("iso-a.jsonl"), out_dir().join("iso-b.jsonl")];
+    let seeds = ["1", "8"];
+    let mut runs = Vec::new();
+    for i in 0..2 {
+        let mut wargs = vec![
+            s("--seed"),
+            s(seeds[i]),
+            s("--events"),
+            s(logs[i].to_str().unwrap()),
+        ];
+        if i == 1 {
+            // One network: mission B's world joins mission A's.
+            wargs.extend([s("--connect"), hosts[0].endpoint.clone()]);
+        }
+        runs.push(start_mission(
+            BIN,
+            paper.to_str().unwrap(),
+            &wargs,
+            &common(&format!("iso{i}-{pid}"), "lockstep"),
+            [&hosts[3 * i], &hosts[3 * i + 1], &hosts[3 * i + 2]],
+        ));
+    }
+    for (i, m) in runs.into_iter().enumerate() {
+        let [wo, ao, go] = m.finish(Duration::from_secs(120));
+        assert_eq!(wo.status.code(), Some(0), "mission {i}: {}", stderr(&wo));
+        assert_eq!((ao.status.code(), go.status.code()), (Some(0), Some(0)));
+        let sum = summary(&wo);
+        assert_eq!(
+            sum["rejected"],
+            serde_json::json!({"oversized":0,"garbage":0,"version":0,"mission":0,"role":0}),
+            "nothing of the other mission reached mission {i}"
+        );
+        assert!(
+            std::fs::read(&logs[i]).unwrap() == sim_log(&paper, seeds[i]),
+            "mission {i}'s log equals its run alone"
+        );
+    }
+}
+
+#[test]
+fn a_second_process_in_a_taken_role_refuses_to_start() {
+    let _serial = serial();
+    let mission = format!("dup-{}", std::process::id());
+    let (w, a, g) = (Host::local(), Host::local(), Host::local());
+    let m = start_mission(
+        BIN,
+        short().to_str().unwrap(),
+        &[s("--rtf"), s("10")],
+        &common(&mission, "realtime"),
+        [&w, &a, &g],
+    );
+    std::thread::sleep(Duration::from_secs(3));
+    let second = Host::local();
+    let o = run_cli(
+        BIN,
+        &[
+            "agent",
+            "uav",
+            "--mission",
+            &mission,
+            "--mode",
+            "realtime",
+            "--listen",
+            &second.endpoint,
+            "--connect",
+            &w.endpoint,
+            "--join-timeout",
+            "10",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!(
+            "another uav process is already in mission \"{mission}\""
+        )),
+        "{}",
+        stderr(&o)
+    );
+    let [wo, ao, go] = m.finish(Duration::from_secs(120));
+    assert_eq!(
+        wo.status.code(),
+        Some(0),
+        "the first mission goes on: {}",
+        stderr(&wo)
+    );
+    assert_eq!((ao.status.code(), go.status.code()), (Some(0), Some(0)));
+}
