@@ -19,7 +19,6 @@ conf.insert_json5("connect/endpoints", json.dumps([endpoint]))
 conf.insert_json5("scouting/multicast/enabled", "false")
 with zenoh.open(conf) as session:
     events = session.declare_subscriber(f"tether/{mission}/telemetry/events")
-    print("watching", mission, file=sys.stderr, flush=True)
     for sample in events:
         line = sample.payload.to_string()
         print(line, flush=True)

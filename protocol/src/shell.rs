@@ -58,7 +58,20 @@ pub struct Peers {
     rx: UnboundedReceiver<PeerEvent>,
     me: (Role, u64),
     bound: [Option<u64>; 3],
+    /// A bound process's token vanished at this moment; it is lost unless it is back within
+    /// [`LOSS_GRACE`] (a link between two live processes can flap, e.g. when two connections
+    /// between the same pair are folded into one).
+    vanished: [Option<Instant>; 3],
+    /// Other live instances claiming each role, first come first: one takes over when the
+    /// bound one is lost (a restarted process can announce itself before the old one's loss
+    /// is confirmed).
+    others: [Vec<u64>; 3],
+    queued: std::collections::VecDeque<PeerChange>,
 }
+
+/// How long a token may be gone before its process counts as lost. Well under the 2 s within
+/// which the agents must notice a dead world.
+pub const LOSS_GRACE: Duration = Duration::from_millis(400);
 
 fn slot(r: Role) -> usize {
     match r {
@@ -74,7 +87,22 @@ impl Peers {
             rx,
             me: (me, instance),
             bound: [None; 3],
+            vanished: [None; 3],
+            others: Default::default(),
+            queued: Default::default(),
         }
+    }
+
+    /// The bound process of slot `i` is lost: a waiting claimant takes over.
+    fn lose(&mut self, i: usize) -> PeerChange {
+        let role = [Role::World, Role::Uav, Role::Ugv][i];
+        self.vanished[i] = None;
+        self.bound[i] = None;
+        if !self.others[i].is_empty() {
+            self.bound[i] = Some(self.others[i].remove(0));
+            self.queued.push_back(PeerChange::Joined(role));
+        }
+        PeerChange::Lost(role)
     }
 
     fn apply(&mut self, ev: PeerEvent) -> Option<PeerChange> {
@@ -86,21 +114,46 @@ impl Peers {
                     self.bound[slot(r)] = Some(i);
                     Some(PeerChange::Joined(r))
                 }
-                Some(b) if b == i => None,
-                Some(_) => Some(PeerChange::Duplicate(r)),
+                Some(b) if b == i => {
+                    self.vanished[slot(r)] = None;
+                    None
+                }
+                Some(_) => {
+                    if !self.others[slot(r)].contains(&i) {
+                        self.others[slot(r)].push(i);
+                    }
+                    Some(PeerChange::Duplicate(r))
+                }
             },
             PeerEvent::Lost(r, i) if self.bound[slot(r)] == Some(i) => {
-                self.bound[slot(r)] = None;
-                Some(PeerChange::Lost(r))
+                self.vanished[slot(r)].get_or_insert_with(Instant::now);
+                None
             }
-            PeerEvent::Lost(..) => None,
+            PeerEvent::Lost(r, i) => {
+                self.others[slot(r)].retain(|&x| x != i);
+                None
+            }
         }
     }
 
     /// The next change that matters (`None`: the bus is gone).
     pub async fn next(&mut self) -> Option<PeerChange> {
+        if let Some(c) = self.queued.pop_front() {
+            return Some(c);
+        }
         loop {
-            let ev = self.rx.recv().await?;
+            let due = (0..3)
+                .filter_map(|i| self.vanished[i].map(|t| (t + LOSS_GRACE, i)))
+                .min();
+            let ev = match due {
+                Some((at, i)) => {
+                    tokio::select! {
+                        ev = self.rx.recv() => ev?,
+                        _ = tokio::time::sleep_until(at.into()) => return Some(self.lose(i)),
+                    }
+                }
+                None => self.rx.recv().await?,
+            };
             if let Some(c) = self.apply(ev) {
                 return Some(c);
             }
@@ -386,7 +439,7 @@ pub async fn run_agent<A: AgentCore>(args: AgentArgs) -> u8 {
                     crate::say!("{}-agent: lost the {} process; going on", role.as_str(), r.as_str());
                 }
                 PeerChange::Duplicate(r) => crate::say!(
-                    "{}-agent: a second {} process appeared in this mission; it must refuse to start, this one carries on",
+                    "{}-agent: a second {} process appeared in this mission (a restart, or a duplicate that will refuse to start); this one carries on",
                     role.as_str(),
                     r.as_str()
                 ),
@@ -436,5 +489,61 @@ impl<O: Clone, T: Clone> Inbox<O, T> {
         while let Ok(m) = self.rx.try_recv() {
             self.arrived(m);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn peers() -> (tokio::sync::mpsc::UnboundedSender<PeerEvent>, Peers) {
+        let (tx, rx) = tokio::sync::mpsc::unbounded_channel();
+        (tx, Peers::new(rx, Role::Uav, 1))
+    }
+
+    #[test]
+    fn first_claimant_is_bound_and_later_ones_are_duplicates() {
+        let (_tx, mut p) = peers();
+        assert_eq!(p.apply(PeerEvent::Alive(Role::Uav, 1)), None, "itself");
+        assert_eq!(
+            p.apply(PeerEvent::Alive(Role::Ugv, 7)),
+            Some(PeerChange::Joined(Role::Ugv))
+        );
+        assert_eq!(p.apply(PeerEvent::Alive(Role::Ugv, 7)), None);
+        assert_eq!(
+            p.apply(PeerEvent::Alive(Role::Ugv, 8)),
+            Some(PeerChange::Duplicate(Role::Ugv))
+        );
+        assert_eq!(
+            p.apply(PeerEvent::Alive(Role::Uav, 2)),
+            Some(PeerChange::Duplicate(Role::Uav)),
+            "another claimant of its own role"
+        );
+        // The duplicate leaving changes nothing.
+        assert_eq!(p.apply(PeerEvent::Lost(Role::Ugv, 8)), None);
+        assert_eq!(p.bound[slot(Role::Ugv)], Some(7));
+    }
+
+    #[tokio::test(flavor = "current_thread")]
+    async fn a_flap_is_not_a_loss_and_a_waiting_claimant_takes_over() {
+        let (tx, mut p) = peers();
+        tx.send(PeerEvent::Alive(Role::Ugv, 7)).unwrap();
+        assert_eq!(p.next().await, Some(PeerChange::Joined(Role::Ugv)));
+        // Gone and back within the grace: nothing happened.
+        tx.send(PeerEvent::Lost(Role::Ugv, 7)).unwrap();
+        tx.send(PeerEvent::Alive(Role::Ugv, 7)).unwrap();
+        tx.send(PeerEvent::Alive(Role::World, 3)).unwrap();
+        assert_eq!(p.next().await, Some(PeerChange::Joined(Role::World)));
+        // A restarted UGV announces itself before the old one's loss is confirmed.
+        tx.send(PeerEvent::Alive(Role::Ugv, 9)).unwrap();
+        assert_eq!(p.next().await, Some(PeerChange::Duplicate(Role::Ugv)));
+        tx.send(PeerEvent::Lost(Role::Ugv, 7)).unwrap();
+        assert_eq!(
+            p.next().await,
+            Some(PeerChange::Lost(Role::Ugv)),
+            "after the grace"
+        );
+        assert_eq!(p.next().await, Some(PeerChange::Joined(Role::Ugv)));
+        assert_eq!(p.bound[slot(Role::Ugv)], Some(9));
     }
 }
