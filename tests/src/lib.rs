@@ -184,3 +184,17 @@ impl Mission {
         ]
     }
 }
+
+/// Asserts that a mission's three processes (world, UAV, UGV) all exited 0, showing their
+/// stderr otherwise.
+pub fn assert_all_completed(outs: &[Output; 3]) {
+    let codes: Vec<Option<i32>> = outs.iter().map(|o| o.status.code()).collect();
+    assert_eq!(
+        codes,
+        vec![Some(0), Some(0), Some(0)],
+        "world: {}\nuav: {}\nugv: {}",
+        stderr(&outs[0]),
+        stderr(&outs[1]),
+        stderr(&outs[2])
+    );
+}

@@ -9,7 +9,7 @@
 use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
-use tests::{Host, run_cli, start_mission, stderr, stdout, workspace_root};
+use tests::{Host, run_cli, start_mission, stdout, workspace_root};
 
 const BIN: &str = env!("CARGO_BIN_EXE_tether-under-test");
 
@@ -141,15 +141,7 @@ fn a_mission_completes_across_three_namespaced_hosts() {
         ],
         [&hosts[0], &hosts[1], &hosts[2]],
     );
-    let [wo, ao, go] = m.finish(Duration::from_secs(120));
-    assert_eq!(
-        (wo.status.code(), ao.status.code(), go.status.code()),
-        (Some(0), Some(0), Some(0)),
-        "world: {}\nuav: {}\nugv: {}",
-        stderr(&wo),
-        stderr(&ao),
-        stderr(&go)
-    );
+    tests::assert_all_completed(&m.finish(Duration::from_secs(120)));
     let sim = out.join("sim.jsonl");
     let o = run_cli(
         BIN,
@@ -200,14 +192,9 @@ fn a_mission_completes_across_three_namespaced_hosts() {
         ],
         [&hosts[0], &hosts[1], &hosts[2]],
     );
-    let [wo, ao, go] = m.finish(Duration::from_secs(120));
-    assert_eq!(
-        (wo.status.code(), ao.status.code(), go.status.code()),
-        (Some(0), Some(0), Some(0)),
-        "{}",
-        stderr(&wo)
-    );
-    assert!(stdout(&wo).contains(r#""mode":"realtime""#));
+    let outs = m.finish(Duration::from_secs(120));
+    tests::assert_all_completed(&outs);
+    assert!(stdout(&outs[0]).contains(r#""mode":"realtime""#));
     let c = run_cli(BIN, &["check", rlog.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
 }
