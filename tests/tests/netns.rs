@@ -178,9 +178,13 @@ fn a_mission_completes_across_three_namespaced_hosts() {
     let m = start_mission(
         BIN,
         short.to_str().unwrap(),
+        // Real latency across the bridge counts against the radio's bound at ten times real
+        // time (docs/faults.md): declare one, as a user of a real network would.
         &[
             s("--rtf"),
             s("10"),
+            s("--max-delay"),
+            s("0.5"),
             s("--events"),
             s(rlog.to_str().unwrap()),
         ],

@@ -41,8 +41,12 @@ fn scenario(name: &str, targets: &str) -> PathBuf {
     p
 }
 
+/// A short mission over a radio whose declared bound covers real latency at ten times real time.
 fn short() -> PathBuf {
-    scenario("short", "points = [[5.0, 40.0], [12.0, 8.0], [40.0, 12.0]]")
+    scenario(
+        "short",
+        "points = [[5.0, 40.0], [12.0, 8.0], [40.0, 12.0]]\n\n[comms]\nmax_delay = 0.5\n",
+    )
 }
 
 /// `tether sim`'s log for a scenario and seed.

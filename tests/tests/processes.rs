@@ -109,13 +109,14 @@ fn lockstep_logs_equal_the_in_process_engine_byte_for_byte() {
     }
 }
 
-/// Three of the paper's targets: a short mission.
+/// Three of the paper's targets: a short mission, over a radio whose declared bound covers the
+/// real latency between processes at ten times real time (docs/faults.md).
 fn short() -> PathBuf {
     scenario("short", |t| {
         let start = t.find("points = [").unwrap();
         let end = t.find("]\n\n[processing]").unwrap() + 2;
         format!(
-            "{}points = [[5.0, 40.0], [12.0, 8.0], [40.0, 12.0]]{}",
+            "{}points = [[5.0, 40.0], [12.0, 8.0], [40.0, 12.0]]{}\n[comms]\nmax_delay = 0.5\n",
             &t[..start],
             &t[end..]
         )
