@@ -152,13 +152,10 @@ impl WorldLinks {
         }
     }
 
-    /// A restarted agent counts its messages from zero again.
-    pub fn agent_restarted(&mut self, uav: bool) {
-        if uav {
-            self.sites_sent = 0;
-        } else {
-            self.statuses_sent = 0;
-        }
+    /// A restarted ugv-agent (the one role that can be restarted) counts its status messages
+    /// from zero again.
+    pub fn ugv_restarted(&mut self) {
+        self.statuses_sent = 0;
     }
 
     /// The commands that take effect at tick `n`, if new ones were delivered (otherwise each

@@ -297,7 +297,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
                                     world.clock().now()
                                 );
                                 ugv_sent = 0;
-                                links.agent_restarted(false);
+                                links.ugv_restarted();
                                 ugv_alive = true;
                             }
                             PeerChange::Joined(_) | PeerChange::Duplicate(_) => {}
