@@ -27,6 +27,10 @@ pub enum Command {
     /// Run an agent process of a distributed mission.
     #[command(subcommand)]
     Agent(AgentKind),
+    /// The study: a grid of missions flown with every policy; runs.csv, summary.csv, plots.
+    Sweep(SweepArgs),
+    /// Draw a mission's picture (SVG) from its event log.
+    Render(RenderArgs),
     /// The fault matrix: fly a scenario under fault profiles within and beyond its radio bound.
     Faults(FaultsArgs),
     /// Check an event log against the rules of the mission it records.
@@ -47,6 +51,8 @@ pub struct PlanArgs {
     /// Override the scenario's seed.
     #[arg(long)]
     pub seed: Option<u64>,
+    #[command(flatten)]
+    pub policy: world_sim::PolicyArgs,
 }
 
 #[derive(Debug, Args)]
@@ -61,6 +67,11 @@ pub struct SimArgs {
     pub events: Option<PathBuf>,
     #[command(flatten)]
     pub faults: world_sim::FaultArgs,
+    #[command(flatten)]
+    pub policy: world_sim::PolicyArgs,
+    /// Also draw the mission picture (SVG, as `tether render`) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -100,6 +111,11 @@ pub struct RunArgs {
     pub restart: Vec<String>,
     #[command(flatten)]
     pub faults: world_sim::FaultArgs,
+    #[command(flatten)]
+    pub policy: world_sim::PolicyArgs,
+    /// Also draw the mission picture (SVG, as `tether render`) to this file (needs --events).
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -117,6 +133,64 @@ pub struct FaultsArgs {
     pub threads: Option<usize>,
     #[command(flatten)]
     pub faults: world_sim::FaultArgs,
+}
+
+/// `tether sweep` (docs/sweep.md). Axes take lists and ranges: 10,50,100 or 10..100:10.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Target counts [default: 10..100:10].
+    #[arg(long, conflicts_with = "merge")]
+    pub targets: Option<String>,
+    /// UAV fuel capacities, fuel units [default: 50..500:50].
+    #[arg(long, conflicts_with = "merge")]
+    pub capacity: Option<String>,
+    /// UGV speed / UAV speed [default: 0.2..1.0:0.1].
+    #[arg(long, conflicts_with = "merge")]
+    pub ratio: Option<String>,
+    /// Largest processing cost as a fraction of the tank [default: 0.25].
+    #[arg(long, conflicts_with = "merge")]
+    pub cost_scale: Option<String>,
+    /// Missions per cell [default: 10].
+    #[arg(long, conflicts_with = "merge")]
+    pub seeds: Option<u32>,
+    /// Policies, comma-separated [default: paper,offline,reserve,clairvoyant,tether].
+    #[arg(long, conflicts_with = "merge")]
+    pub policy: Option<String>,
+    /// m, side of the square area [default: 50].
+    #[arg(long, conflicts_with = "merge")]
+    pub area: Option<f64>,
+    /// s per tick [default: 0.1].
+    #[arg(long, conflicts_with = "merge")]
+    pub dt: Option<f64>,
+    /// The declared priors (planner.expected_cost, planner.reserve_per_target) as a multiple
+    /// of the true mean and maximum cost [default: 1].
+    #[arg(long, conflicts_with = "merge")]
+    pub prior_bias: Option<f64>,
+    /// Output folder.
+    #[arg(long, default_value = "sweep")]
+    pub out: PathBuf,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Fly only the K-th of N shares of the runs (K/N, 1-based); writes runs.csv only.
+    #[arg(long, value_name = "K/N", conflicts_with = "merge")]
+    pub shard: Option<String>,
+    /// Combine shard outputs (folders or runs.csv files) into the files one run writes.
+    #[arg(long, value_name = "DIR", num_args = 1..)]
+    pub merge: Vec<PathBuf>,
+    /// Also write each mission's scenario file here (fly one with tether sim FILE --policy P).
+    #[arg(long, value_name = "DIR", conflicts_with = "merge")]
+    pub write_scenarios: Option<PathBuf>,
+}
+
+/// `tether render` (docs/render.md).
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// Event log (JSON Lines) of a mission.
+    pub events: PathBuf,
+    /// SVG file to write.
+    #[arg(short, long)]
+    pub out: PathBuf,
 }
 
 #[derive(Debug, Args)]

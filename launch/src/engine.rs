@@ -40,7 +40,13 @@ impl Lockstep {
         let mut world = World::new(scenario);
         let spec = world.spec();
         let dt = scenario.sim.dt;
-        let uav = UavAgent::new(spec.clone(), dt, scenario.seed)?;
+        // The oracle input: only `clairvoyant` gets the hidden costs, and only here.
+        let oracle = spec
+            .planner
+            .policy
+            .needs_oracle()
+            .then(|| scenario.draw_costs());
+        let uav = UavAgent::with_oracle(spec.clone(), dt, scenario.seed, oracle.as_deref())?;
         let ugv = UgvAgent::new(&spec, dt);
         world.start(protocol::VERSION, sink);
         let faults = world.faults().clone();

@@ -290,7 +290,14 @@ pub fn run(args: &FaultsArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErr
         return Err(CliError::Input("--seeds must be at least 1".into()));
     }
     let missions = (1..=args.seeds)
-        .map(|seed| load_with_faults(&args.scenario, Some(seed), &args.faults))
+        .map(|seed| {
+            load_with_faults(
+                &args.scenario,
+                Some(seed),
+                &args.faults,
+                &world_sim::PolicyArgs::default(),
+            )
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let scenario = &missions[0];
     let threads = args.threads.unwrap_or_else(|| {

@@ -14,8 +14,11 @@ pub mod events_out;
 mod exit;
 pub mod faults_cmd;
 mod plan_cmd;
+pub mod render;
 mod run_cmd;
 mod sim_cmd;
+pub mod sweep;
+pub mod trace;
 mod tsp_cmd;
 
 pub use cli::{Cli, Command};
@@ -70,6 +73,8 @@ pub fn dispatch(cli: Cli, out: &mut dyn std::io::Write) -> Result<u8, CliError> 
             Ok(protocol::cli::run_process(ugv_agent::shell::run_role(a)))
         }
         Command::Check(a) => check::run(&a, out),
+        Command::Sweep(a) => sweep::run(&a, out),
+        Command::Render(a) => render::run(&a, out),
         Command::Faults(a) => faults_cmd::run(&a, out),
         Command::Tsp(a) => tsp_cmd::run(&a, out),
         Command::Bench(b) => bench::run(&b, out),

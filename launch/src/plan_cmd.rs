@@ -2,7 +2,8 @@
 
 use crate::cli::PlanArgs;
 use crate::exit::{CliError, EXIT_OK, read_input};
-use planner_core::{Plan, SegmentOptions, plan_mission};
+use planner_core::policy::phase1_budget;
+use planner_core::{Plan, SegmentOptions, plan_mission_budgeted};
 use std::path::Path;
 use world_sim::Scenario;
 
@@ -14,24 +15,32 @@ pub fn load_scenario(path: &Path, seed: Option<u64>) -> Result<Scenario, CliErro
         .map_err(|e| CliError::Input(e.to_string()))
 }
 
-/// As [`load_scenario`], with the fault flags applied (a bad flag is an input error).
+/// As [`load_scenario`], with the fault and policy flags applied (a bad flag is an input
+/// error).
 pub fn load_with_faults(
     path: &Path,
     seed: Option<u64>,
     faults: &world_sim::FaultArgs,
+    policy: &world_sim::PolicyArgs,
 ) -> Result<Scenario, CliError> {
     let mut s = load_scenario(path, seed)?;
     faults.apply(&mut s).map_err(CliError::Input)?;
+    policy.apply(&mut s).map_err(CliError::Input)?;
     Ok(s)
 }
 
 pub fn run(args: &PlanArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
-    let scenario = load_scenario(&args.scenario, args.seed)?;
+    let mut scenario = load_scenario(&args.scenario, args.seed)?;
+    args.policy.apply(&mut scenario).map_err(CliError::Input)?;
     let options = SegmentOptions {
         seed: scenario.seed,
         tsp_kicks: None,
     };
-    let plan = plan_mission(&scenario.params, options)
+    // An offline tool: the clairvoyant reference may see the costs here, as in `sim`.
+    let oracle = scenario.draw_costs();
+    let plan = phase1_budget(&scenario.params, Some(&oracle))
+        .map_err(planner_core::PlanError::from)
+        .and_then(|budget| plan_mission_budgeted(&scenario.params, options, &budget))
         .map_err(|e| CliError::Input(format!("{}: {e}", args.scenario.display())))?;
     if args.json {
         writeln!(out, "{}", plan_json(&plan))?;

@@ -140,7 +140,9 @@ fn forward_world_stderr(
 
 pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     // Validate what the user gave here, so a bad scenario is a usage error, not a dead child.
-    crate::plan_cmd::load_with_faults(&args.scenario, args.seed, &args.faults)?;
+    let scenario =
+        crate::plan_cmd::load_with_faults(&args.scenario, args.seed, &args.faults, &args.policy)?;
+    world_sim::policy_args::refuse_oracle(&scenario).map_err(CliError::Input)?;
     if !(args.rtf.is_finite() && args.rtf > 0.0) {
         return Err(CliError::Input(format!(
             "--rtf must be a positive number, got {}",
@@ -185,11 +187,18 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         .arg(&args.scenario)
         .args(net(pw, &[]))
         .args(["--rtf", &args.rtf.to_string()])
-        .args(args.faults.to_args());
+        .args(args.faults.to_args())
+        .args(args.policy.to_args());
     if let Some(s) = args.seed {
         world_cmd.args(["--seed", &s.to_string()]);
     }
-    if let Some(e) = &args.events {
+    // --svg draws from the event log: without --events, the log goes to a file of our own.
+    let events = match (&args.events, &args.svg) {
+        (Some(e), _) => Some(e.clone()),
+        (None, Some(svg)) => Some(crate::render::scratch_log(svg)),
+        (None, None) => None,
+    };
+    if let Some(e) = &events {
         world_cmd.arg("--events").arg(e);
     }
     let spawn = |name: &'static str, cmd: &mut Command, world: bool| -> Result<Proc, CliError> {
@@ -312,6 +321,13 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         Some(0) | Some(1) => {
             let last = text.lines().last().unwrap_or("").to_string();
             writeln!(out, "{last}")?;
+            if let (Some(svg), Some(log)) = (&args.svg, &events) {
+                let drawn = crate::render::render_file(log, svg);
+                if args.events.is_none() {
+                    let _ = std::fs::remove_file(log);
+                }
+                drawn?;
+            }
             Ok(code.unwrap_or(1) as u8)
         }
         Some(2) => Ok(EXIT_USAGE),

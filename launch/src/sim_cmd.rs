@@ -1,4 +1,5 @@
-//! `tether sim SCENARIO [--seed N] [--events FILE.jsonl]`: one mission in-process.
+//! `tether sim SCENARIO [--seed N] [--events FILE.jsonl] [--svg FILE.svg] [--policy P]`: one
+//! mission in-process.
 
 use crate::cli::SimArgs;
 use crate::engine::run_mission;
@@ -9,9 +10,15 @@ use std::time::Instant;
 use world_sim::{MissionStatus, NullSink, Scenario, Summary};
 
 pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
-    let scenario = load_with_faults(&args.scenario, args.seed, &args.faults)?;
+    let scenario = load_with_faults(&args.scenario, args.seed, &args.faults, &args.policy)?;
     let start = Instant::now();
-    let summary = match &args.events {
+    // --svg draws from the event log: without --events, the log goes to a file of our own.
+    let events = match (&args.events, &args.svg) {
+        (Some(e), _) => Some(e.clone()),
+        (None, Some(svg)) => Some(crate::render::scratch_log(svg)),
+        (None, None) => None,
+    };
+    let summary = match &events {
         Some(path) => {
             let file = std::fs::File::create(path).map_err(|e| {
                 CliError::Input(format!("cannot create event log {}: {e}", path.display()))
@@ -28,6 +35,13 @@ pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
     let v = summary_json(&summary, wall_ms, protocol::codec::RejectCounts::default());
     writeln!(out, "{v}")?;
+    if let (Some(svg), Some(log)) = (&args.svg, &events) {
+        let drawn = crate::render::render_file(log, svg);
+        if args.events.is_none() {
+            let _ = std::fs::remove_file(log);
+        }
+        drawn?;
+    }
     Ok(if summary.status == MissionStatus::Completed {
         EXIT_OK
     } else {

@@ -27,5 +27,6 @@ pub fn paper_like(targets: Vec<Point2<f64>>) -> MissionParams {
         rendezvous_radius: 0.5,
         on_abandon: AbandonRule::Restart,
         comms: Default::default(),
+        planner: Default::default(),
     }
 }

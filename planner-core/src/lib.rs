@@ -15,6 +15,7 @@ pub mod online;
 mod params;
 mod path;
 mod plan;
+pub mod policy;
 mod rng;
 mod segment;
 pub mod tsp;
@@ -29,8 +30,12 @@ pub use params::{
 };
 pub use path::TourPath;
 pub use plan::{Plan, Segment};
+pub use policy::{PlannerParams, Policy};
 pub use rng::SplitMix64;
-pub use segment::{PlanError, SegmentOptions, plan_mission, segment_tour};
+pub use segment::{
+    PlanError, SegmentOptions, plan_mission, plan_mission_budgeted, segment_from, segment_tour,
+    segment_tour_budgeted,
+};
 pub use ugv_time::{UgvMotion, ugv_motion, ugv_time_to_go};
 pub use validate::{PlanViolation, validate_plan};
 

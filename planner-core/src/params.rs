@@ -3,6 +3,7 @@
 //! This is deliberately *not* the scenario file: the hidden processing-cost model lives with
 //! the world simulator, and nothing here can carry it.
 
+use crate::policy::PlannerParams;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -91,6 +92,9 @@ pub struct MissionParams {
     /// The radio link's declared bound (docs/faults.md).
     #[serde(default)]
     pub comms: CommsParams,
+    /// The planning policy and the operator's declared priors (docs/policies.md).
+    #[serde(default)]
+    pub planner: PlannerParams,
 }
 
 /// What the operator declares about the UAV <-> UGV radio: public, so the planner can plan
@@ -154,6 +158,19 @@ impl MissionParams {
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
+                return Err(ParamsError::Negative { field, value });
+            }
+        }
+        for (field, value) in [
+            ("planner.expected_cost", self.planner.expected_cost),
+            (
+                "planner.reserve_per_target",
+                self.planner.reserve_per_target,
+            ),
+        ] {
+            if let Some(value) = value
+                && !(value.is_finite() && value >= 0.0)
+            {
                 return Err(ParamsError::Negative { field, value });
             }
         }

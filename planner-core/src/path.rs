@@ -3,7 +3,8 @@
 
 use nalgebra::Point2;
 
-/// depot -> targets (tour order) -> depot, with cumulative arc length (m) at each vertex.
+/// depot -> targets (tour order) -> depot, with cumulative arc length (m) at each vertex (or,
+/// mid-mission, an open path from where the UAV is back to the depot).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TourPath {
     /// Vertices; the last equals the first (the depot).
@@ -17,15 +18,25 @@ pub struct TourPath {
 impl TourPath {
     /// Builds the closed path from the depot and the targets in visiting order.
     pub fn new(depot: Point2<f64>, targets: &[Point2<f64>], order: &[usize]) -> Self {
+        Self::open(depot, targets, order, depot)
+    }
+
+    /// The open path `start -> targets (in order) -> end`: what is left of a tour mid-mission.
+    pub fn open(
+        start: Point2<f64>,
+        targets: &[Point2<f64>],
+        order: &[usize],
+        end: Point2<f64>,
+    ) -> Self {
         let mut vertices = Vec::with_capacity(order.len() + 2);
         let mut labels = Vec::with_capacity(order.len() + 2);
-        vertices.push(depot);
+        vertices.push(start);
         labels.push(None);
         for &t in order {
             vertices.push(targets[t]);
             labels.push(Some(t));
         }
-        vertices.push(depot);
+        vertices.push(end);
         labels.push(None);
         let mut arc = Vec::with_capacity(vertices.len());
         let mut s = 0.0;

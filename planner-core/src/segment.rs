@@ -27,6 +27,8 @@ const LIMIT_TOL: f64 = 1e-12;
 pub enum PlanError {
     #[error(transparent)]
     Params(#[from] ParamsError),
+    #[error(transparent)]
+    Policy(#[from] crate::policy::PolicyError),
     #[error(
         "no segmentation exists: the tour cannot be followed past {arc:.2} m of {length:.2} m \
          (near ({x:.2}, {y:.2})): the UGV cannot drive a hop there within the UAV's endurance of \
@@ -75,6 +77,16 @@ impl Default for SegmentOptions {
 
 /// Phase 1 end to end: TSP over depot and targets, then segmentation.
 pub fn plan_mission(params: &MissionParams, options: SegmentOptions) -> Result<Plan, PlanError> {
+    plan_mission_budgeted(params, options, &[])
+}
+
+/// As [`plan_mission`], with `budget[t]` fuel units of processing set aside for target `t` in
+/// its segment (empty: none, the paper's zero-slack cut).
+pub fn plan_mission_budgeted(
+    params: &MissionParams,
+    options: SegmentOptions,
+    budget: &[f64],
+) -> Result<Plan, PlanError> {
     params.check()?;
     let mut cities = Vec::with_capacity(params.targets.len() + 1);
     cities.push(params.depot);
@@ -89,16 +101,26 @@ pub fn plan_mission(params: &MissionParams, options: SegmentOptions) -> Result<P
     );
     // City 0 is the depot; city i + 1 is target i.
     let order: Vec<usize> = tour.order[1..].iter().map(|&c| c - 1).collect();
-    segment_tour(params, &order)
+    segment_tour_budgeted(params, &order, budget)
 }
 
 /// Cuts the tour `depot -> order -> depot` into segments (both directions tried).
 pub fn segment_tour(params: &MissionParams, order: &[usize]) -> Result<Plan, PlanError> {
+    segment_tour_budgeted(params, order, &[])
+}
+
+/// As [`segment_tour`], with a processing budget per target (fuel units; empty: none).
+pub fn segment_tour_budgeted(
+    params: &MissionParams,
+    order: &[usize],
+    budget: &[f64],
+) -> Result<Plan, PlanError> {
     params.check()?;
     let forward = TourPath::new(params.depot, &params.targets, order);
     let backward = forward.reversed();
-    let a = cut(params, &forward);
-    let b = cut(params, &backward);
+    let start = Pose::new(params.depot, params.ugv.heading);
+    let a = cut(params, &forward, start, budget);
+    let b = cut(params, &backward, start, budget);
     match (a, b) {
         (Ok(a), Ok(b)) => {
             let key = |p: &Plan| (p.segments.len(), p.ugv_length);
@@ -116,11 +138,27 @@ pub fn segment_tour(params: &MissionParams, order: &[usize]) -> Result<Plan, Pla
     }
 }
 
+/// Mid-mission: cuts what is left, `start -> order -> depot`, for a UGV at `start` (its
+/// heading) with a full tank. Only this direction: the UAV is where it is.
+pub fn segment_from(
+    params: &MissionParams,
+    start: Pose,
+    order: &[usize],
+    budget: &[f64],
+) -> Result<Plan, PlanError> {
+    params.check()?;
+    let path = TourPath::open(start.position, &params.targets, order, params.depot);
+    cut(params, &path, start, budget)
+}
+
 /// A possible refuel site on the tour.
 #[derive(Debug, Clone, Copy)]
 struct Candidate {
     /// m along the tour.
     arc: f64,
+    /// m: `arc` plus the processing budgets (as range) of the targets before this point, so
+    /// a segment's fuel is the difference of its ends' `reach`.
+    reach: f64,
     point: Point2<f64>,
     /// Index of the first tour vertex at or after this point: targets before it are flown
     /// before a refuel here, targets from it on after.
@@ -136,7 +174,8 @@ struct Label {
     pred: usize,
 }
 
-fn candidates(path: &TourPath, spacing: f64) -> Vec<Candidate> {
+/// `budget_m[v]`: metres of range budgeted for processing the targets at vertices before `v`.
+fn candidates(path: &TourPath, spacing: f64, budget_m: &[f64]) -> Vec<Candidate> {
     let mut out = Vec::new();
     let last = path.vertex_count() - 1;
     for v in 0..last {
@@ -144,14 +183,17 @@ fn candidates(path: &TourPath, spacing: f64) -> Vec<Candidate> {
         let (s0, s1) = (path.vertex_arc(v), path.vertex_arc(v + 1));
         out.push(Candidate {
             arc: s0,
+            reach: s0 + budget_m[v],
             point: a,
             first_vertex: v,
         });
         let pieces = ((s1 - s0) / spacing).ceil().max(1.0) as usize;
         for j in 1..pieces {
             let f = j as f64 / pieces as f64;
+            let arc = s0 + (s1 - s0) * f;
             out.push(Candidate {
-                arc: s0 + (s1 - s0) * f,
+                arc,
+                reach: arc + budget_m[v + 1],
                 point: a + (b - a) * f,
                 first_vertex: v + 1,
             });
@@ -159,9 +201,24 @@ fn candidates(path: &TourPath, spacing: f64) -> Vec<Candidate> {
     }
     out.push(Candidate {
         arc: path.length(),
+        reach: path.length() + budget_m[last],
         point: path.vertex(last),
         first_vertex: last,
     });
+    out
+}
+
+/// Prefix sums of the budgets (fuel units per target, by scenario index) along the path, as
+/// metres of range.
+fn budget_prefix(params: &MissionParams, path: &TourPath, budget: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(path.vertex_count());
+    let mut sum = 0.0;
+    for v in 0..path.vertex_count() {
+        out.push(sum);
+        if let Some(t) = path.label(v) {
+            sum += budget.get(t).copied().unwrap_or(0.0).max(0.0) / params.uav.fuel_per_metre;
+        }
+    }
     out
 }
 
@@ -169,17 +226,22 @@ fn better(a: &Label, b: &Label) -> bool {
     a.segments < b.segments || (a.segments == b.segments && a.ugv_length < b.ugv_length - 1e-9)
 }
 
-fn cut(params: &MissionParams, path: &TourPath) -> Result<Plan, PlanError> {
+fn cut(
+    params: &MissionParams,
+    path: &TourPath,
+    start: Pose,
+    budget: &[f64],
+) -> Result<Plan, PlanError> {
     let range = params.uav.range_m();
     let endurance = params.uav.endurance_s();
     let ugv_reach = params.ugv.speed * endurance;
     let spacing = range.min(ugv_reach) / CANDIDATES_PER_RANGE;
-    let cands = candidates(path, spacing);
+    let cands = candidates(path, spacing, &budget_prefix(params, path, budget));
     let mut labels: Vec<Option<Label>> = vec![None; cands.len()];
     labels[0] = Some(Label {
         segments: 0,
         ugv_length: 0.0,
-        heading: params.ugv.heading,
+        heading: start.heading,
         pred: usize::MAX,
     });
     let range_limit = range * (1.0 + LIMIT_TOL);
@@ -187,7 +249,7 @@ fn cut(params: &MissionParams, path: &TourPath) -> Result<Plan, PlanError> {
     let mut window_start = 0;
     for j in 1..cands.len() {
         let cj = cands[j];
-        while cj.arc - cands[window_start].arc > range_limit {
+        while cj.reach - cands[window_start].reach > range_limit {
             window_start += 1;
         }
         let mut best: Option<Label> = None;
@@ -244,7 +306,7 @@ fn cut(params: &MissionParams, path: &TourPath) -> Result<Plan, PlanError> {
         chain.push(l.pred);
     }
     chain.reverse();
-    Ok(build_plan(params, path, &cands, &chain, range, endurance))
+    Ok(build_plan(params, path, &cands, &chain, start.heading))
 }
 
 fn build_plan(
@@ -252,11 +314,11 @@ fn build_plan(
     path: &TourPath,
     cands: &[Candidate],
     chain: &[usize],
-    range: f64,
-    endurance: f64,
+    mut heading: f64,
 ) -> Plan {
+    let range = params.uav.range_m();
+    let endurance = params.uav.endurance_s();
     let mut segments = Vec::with_capacity(chain.len() - 1);
-    let mut heading = params.ugv.heading;
     for w in chain.windows(2) {
         let (a, b) = (cands[w[0]], cands[w[1]]);
         let targets: Vec<usize> = (a.first_vertex..b.first_vertex)
@@ -320,6 +382,53 @@ mod tests {
             assert!(s.ugv_time <= 25.0 + 1e-9);
         }
         validate_plan(&p, &plan).unwrap();
+    }
+
+    /// Every segment's flight plus its targets' budgets fits a tank, and budgets only ever add
+    /// segments.
+    #[test]
+    fn budgets_are_set_aside_in_every_segment() {
+        let targets: Vec<Point2<f64>> = (0..12)
+            .map(|i| {
+                let a = i as f64 * 0.52;
+                Point2::new(25.0 + 18.0 * a.cos(), 25.0 + 18.0 * a.sin())
+            })
+            .collect();
+        let p = paper_like(targets);
+        let none = plan_mission(&p, SegmentOptions::default()).unwrap();
+        for per_target in [2.0, 6.0, 12.0] {
+            let budget = vec![per_target; p.targets.len()];
+            let plan = plan_mission_budgeted(&p, SegmentOptions::default(), &budget).unwrap();
+            validate_plan(&p, &plan).unwrap();
+            for s in &plan.segments {
+                let fuel = s.length + per_target * s.targets.len() as f64;
+                assert!(fuel <= 50.0 + 1e-9, "{fuel} on {:?}", s.targets);
+            }
+            assert!(plan.segments.len() >= none.segments.len());
+        }
+        // The empty budget is the paper's cut.
+        assert_eq!(
+            plan_mission_budgeted(&p, SegmentOptions::default(), &[]).unwrap(),
+            none
+        );
+    }
+
+    #[test]
+    fn what_is_left_is_cut_from_where_the_uav_stands() {
+        let p = paper_like(vec![
+            Point2::new(5.0, 5.0),
+            Point2::new(45.0, 5.0),
+            Point2::new(45.0, 45.0),
+        ]);
+        let start = Pose::new(Point2::new(10.0, 5.0), 0.0);
+        let plan = segment_from(&p, start, &[1, 2], &[3.0, 3.0, 3.0]).unwrap();
+        assert_eq!(plan.order, vec![1, 2]);
+        assert_eq!(plan.segments[0].start, start.position);
+        assert_eq!(plan.segments.last().unwrap().end, p.depot);
+        for s in &plan.segments {
+            assert!(s.length + 3.0 * s.targets.len() as f64 <= 50.0 + 1e-9);
+            assert!(s.ugv_time <= 25.0 + 1e-9);
+        }
     }
 
     #[test]

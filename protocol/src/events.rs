@@ -77,6 +77,15 @@ pub enum Event {
         /// The injected faults' profile, when there is one.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         faults: Option<Box<crate::faults::FaultProfile>>,
+        /// The UAV's planning policy (docs/policies.md); logs from before policies say none.
+        #[serde(default)]
+        policy: planner_core::Policy,
+        /// Fuel units: the declared prior on a target's processing cost, if any.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        expected_cost: Option<f64>,
+        /// Fuel units Phase 1 sets aside per target under `reserve`, if declared.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reserve_per_target: Option<f64>,
     },
     Plan {
         segments: Vec<PlanSegment>,

@@ -57,6 +57,7 @@ fn mission(targets: &[(f64, f64)], costs: &[f64], ugv_speed: f64, rule: AbandonR
             rendezvous_radius: 0.5,
             on_abandon: rule,
             comms: Default::default(),
+            planner: Default::default(),
         },
         processing: ProcessingModel::Fixed {
             values: costs.to_vec(),

@@ -82,6 +82,7 @@ fn case() -> impl Strategy<Value = Case> {
                     rendezvous_radius: 0.5,
                     on_abandon: planner_core::AbandonRule::Restart,
                     comms: Default::default(),
+                    planner: Default::default(),
                 };
                 Some(Case { params, seed })
             },

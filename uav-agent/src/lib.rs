@@ -9,7 +9,8 @@
 pub mod shell;
 
 use planner_core::online::{OnlinePlanner, UgvReport};
-use planner_core::{Plan, PlanError, SegmentOptions, plan_mission};
+use planner_core::policy::phase1_budget;
+use planner_core::{Plan, PlanError, SegmentOptions, plan_mission_budgeted};
 use protocol::{MissionSpec, SiteUpdate, UavCommand, UavObservation, UgvStatus};
 
 /// The UAV's agent.
@@ -22,15 +23,29 @@ pub struct UavAgent {
 }
 
 impl UavAgent {
-    /// Plans Phase 1 for `spec` (seeded by `seed`) and gets ready for tick 0.
+    /// Plans Phase 1 for `spec` (seeded by `seed`) with the spec's policy and gets ready for
+    /// tick 0. The `clairvoyant` policy is refused: it needs [`UavAgent::with_oracle`].
     pub fn new(spec: MissionSpec, dt: f64, seed: u64) -> Result<Self, PlanError> {
+        Self::with_oracle(spec, dt, seed, None)
+    }
+
+    /// As [`UavAgent::new`], handed the true processing costs for the `clairvoyant` policy
+    /// (every other policy ignores them). Only the in-process engine has them to give.
+    pub fn with_oracle(
+        spec: MissionSpec,
+        dt: f64,
+        seed: u64,
+        oracle: Option<&[f64]>,
+    ) -> Result<Self, PlanError> {
         planner_core::online::check_online(&spec, dt)?;
-        let phase1 = plan_mission(
+        let budget = phase1_budget(&spec, oracle)?;
+        let phase1 = plan_mission_budgeted(
             &spec,
             SegmentOptions {
                 seed,
                 tsp_kicks: None,
             },
+            &budget,
         )?;
         Ok(Self {
             planner: OnlinePlanner::new(spec, phase1.clone(), dt),

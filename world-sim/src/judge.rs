@@ -100,6 +100,7 @@ mod tests {
             rendezvous_radius: 0.5,
             on_abandon: AbandonRule::Restart,
             comms: Default::default(),
+            planner: Default::default(),
         }
     }
 

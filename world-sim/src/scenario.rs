@@ -7,7 +7,7 @@
 
 use crate::rng::{Stream, stream_rng, unit_f64};
 use nalgebra::Point2;
-use planner_core::{CommsParams, MissionParams, UavParams, UgvParams};
+use planner_core::{CommsParams, MissionParams, PlannerParams, Policy, UavParams, UgvParams};
 use protocol::faults::{FaultProfile, Link, Outage};
 use serde::Deserialize;
 use std::fmt;
@@ -102,6 +102,15 @@ struct Raw {
     sim: RawSim,
     comms: Option<RawComms>,
     faults: Option<Spanned<RawFaults>>,
+    planner: Option<RawPlanner>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPlanner {
+    policy: Option<Spanned<String>>,
+    expected_cost: Option<Spanned<f64>>,
+    reserve_per_target: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -373,6 +382,7 @@ impl Scenario {
         }
 
         let comms = read_comms(&cx, raw.comms.as_ref())?;
+        let planner = read_planner(&cx, raw.planner.as_ref())?;
         let faults = match &raw.faults {
             Some(f) => read_faults(&cx, f)?,
             None => FaultProfile::default(),
@@ -390,6 +400,7 @@ impl Scenario {
                 rendezvous_radius,
                 on_abandon,
                 comms,
+                planner,
             },
             processing,
             sim: SimParams { dt, max_time },
@@ -426,6 +437,26 @@ fn read_comms(cx: &Ctx<'_>, raw: Option<&RawComms>) -> Result<CommsParams, Scena
         c.resend_period = cx.positive("comms.resend_period", v)?;
     }
     Ok(c)
+}
+
+fn read_planner(cx: &Ctx<'_>, raw: Option<&RawPlanner>) -> Result<PlannerParams, ScenarioError> {
+    let mut p = PlannerParams::default();
+    let Some(raw) = raw else {
+        return Ok(p);
+    };
+    if let Some(v) = &raw.policy {
+        p.policy = v
+            .get_ref()
+            .parse::<Policy>()
+            .map_err(|e| cx.err(Some(v.span()), format!("planner.policy: {e}")))?;
+    }
+    if let Some(v) = &raw.expected_cost {
+        p.expected_cost = Some(cx.non_negative("planner.expected_cost", v)?);
+    }
+    if let Some(v) = &raw.reserve_per_target {
+        p.reserve_per_target = Some(cx.non_negative("planner.reserve_per_target", v)?);
+    }
+    Ok(p)
 }
 
 fn probability(cx: &Ctx<'_>, field: &str, v: &Spanned<f64>) -> Result<f64, ScenarioError> {

@@ -42,6 +42,8 @@ pub struct WorldArgs {
     pub rtf: f64,
     #[command(flatten)]
     pub faults: crate::FaultArgs,
+    #[command(flatten)]
+    pub policy: crate::PolicyArgs,
     /// Seconds to wait for the agents to appear.
     #[arg(long, default_value_t = 30.0)]
     pub join_timeout: f64,
@@ -67,6 +69,13 @@ pub async fn run_role(args: WorldArgs) -> u8 {
         Err(e) => return usage(e.to_string()),
     };
     if let Err(e) = args.faults.apply(&mut scenario) {
+        return usage(e);
+    }
+    if let Err(e) = args
+        .policy
+        .apply(&mut scenario)
+        .and_then(|()| crate::policy_args::refuse_oracle(&scenario))
+    {
         return usage(e);
     }
     if !(args.rtf.is_finite() && args.rtf > 0.0) {

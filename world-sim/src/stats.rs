@@ -56,6 +56,32 @@ pub struct Summary {
     pub faults_injected: u64,
 }
 
+impl Summary {
+    /// A mission the UAV refused to start (Phase 1 found no plan): failed, nothing flown.
+    pub fn unplannable(targets: usize, why: String) -> Summary {
+        Summary {
+            status: MissionStatus::Failed,
+            reason: format!("no plan: {why}"),
+            targets,
+            processed: 0,
+            unserviceable: 0,
+            uav_distance: 0.0,
+            ugv_distance: 0.0,
+            mission_time: 0.0,
+            rendezvous: 0,
+            site_updates: 0,
+            backtracks: 0,
+            deferred: 0,
+            abandoned: 0,
+            min_fuel: 0.0,
+            fuel_depletions: 0,
+            ticks: 0,
+            rejected_commands: 0,
+            faults_injected: 0,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Default)]
 pub struct Counters {
     pub uav_distance: f64,

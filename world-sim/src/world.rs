@@ -150,6 +150,9 @@ impl World {
                 max_delay: p.comms.max_delay,
                 resend_period: p.comms.resend_period,
                 faults: (!self.faults.is_none()).then(|| Box::new(self.faults.clone())),
+                policy: p.planner.policy,
+                expected_cost: p.planner.expected_cost,
+                reserve_per_target: p.planner.reserve_per_target,
             },
         );
     }

@@ -20,6 +20,8 @@ pub use ugv_bound::ugv_worst_time;
 use crate::geometry::Pose;
 use crate::params::{AbandonRule, MissionParams};
 use crate::plan::Plan;
+use crate::policy::{CostEstimate, Policy, RECUT_CHANGE, TETHER_MARGIN, cap_budget};
+use crate::segment::segment_from;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -179,10 +181,21 @@ pub struct Decision {
     pub new_site: Option<SiteMessage>,
 }
 
-/// The online planner of the paper (the `paper` policy).
+/// The online planner of the paper (the `paper` policy), with the variations of the other
+/// policies (`crate::policy`): `offline` never replans, `tether` re-cuts the remaining tour at
+/// every take-off with the processing costs it expects.
 #[derive(Debug, Clone)]
 pub struct OnlinePlanner {
     params: MissionParams,
+    policy: Policy,
+    /// `tether`: what a target is expected to cost, from the prior and the costs seen.
+    estimate: CostEstimate,
+    /// Ticks spent processing each target in its current attempt (restart) or in all (resume).
+    processing_ticks: Vec<u32>,
+    /// `tether`: the estimate the current plan was cut with.
+    cut_estimate: f64,
+    /// The site moved off the plan since the last take-off (so the plan ahead is stale).
+    deviated: bool,
     ticks: TickModel,
     phase1: Plan,
     /// Target -> its position in the Phase 1 order.
@@ -255,6 +268,11 @@ impl OnlinePlanner {
         let comms_ticks = ticks.covering(params.comms.max_delay);
         let resend_ticks = ticks.covering(params.comms.resend_period).max(1);
         Self {
+            policy: params.planner.policy,
+            estimate: CostEstimate::new(params.planner.expected_cost),
+            processing_ticks: vec![0; n],
+            cut_estimate: params.planner.expected_cost.unwrap_or(0.0),
+            deviated: false,
             now: 0,
             site_ticks: comms_ticks,
             status_ticks: comms_ticks,
@@ -355,6 +373,8 @@ impl OnlinePlanner {
         let mut new_site = None;
         if let Some(done) = view.processing_done {
             if self.remaining.front() == Some(&done) && self.after >= 1 {
+                let ticks = std::mem::take(&mut self.processing_ticks[done]);
+                self.estimate.observe(ticks as f64 * self.ticks.burn);
                 self.remaining.pop_front();
                 self.after -= 1;
                 self.dedicated = false;
@@ -369,7 +389,10 @@ impl OnlinePlanner {
             self.segment_open = false;
         }
         self.was_landed = view.landed;
-        if !view.landed && self.contact_lost() && (self.site - self.acked_site).norm() > AT_POINT_M
+        if self.policy.replans()
+            && !view.landed
+            && self.contact_lost()
+            && (self.site - self.acked_site).norm() > AT_POINT_M
         {
             self.fall_back(events, &mut new_site);
         }
@@ -485,7 +508,8 @@ impl OnlinePlanner {
         let target = self.remaining[0];
         let budget = self.ticks.airborne(view.fuel - self.ticks.burn);
         let current = self.path_ticks(view.position);
-        if current <= budget {
+        if current <= budget || !self.policy.replans() {
+            self.processing_ticks[target] += 1;
             return UavAction::Process { target };
         }
         if budget >= 0 {
@@ -512,12 +536,17 @@ impl OnlinePlanner {
                 self.after = a;
                 self.prefix.truncate(a + 1);
                 *new_site = Some(self.move_site(point, SiteReason::Backtrack, events));
+                self.processing_ticks[target] += 1;
                 return UavAction::Process { target };
             }
         }
         // Case 4: abandon; the segment's targets go to the front of the next one.
+        self.deviated = true;
         self.defer(0..self.after, events);
         self.abandoned[target] += 1;
+        if self.params.on_abandon == AbandonRule::Restart {
+            self.processing_ticks[target] = 0;
+        }
         if self.dedicated {
             self.dedicated_failures[target] += 1;
         }
@@ -556,6 +585,9 @@ impl OnlinePlanner {
         reason: SiteReason,
         events: &mut Vec<PlannerEvent>,
     ) -> SiteMessage {
+        if reason != SiteReason::Planned {
+            self.deviated = true;
+        }
         self.site = point;
         self.site_seq += 1;
         self.unacked_since = Some(self.now);
@@ -604,6 +636,17 @@ impl OnlinePlanner {
             .remaining
             .front()
             .is_some_and(|&t| self.abandoned[t] > 0);
+        // `tether`: the plan ahead is stale once the site left it or the costs seen moved the
+        // estimate; then cut what is left afresh.
+        if !retry && self.policy == Policy::Tether {
+            let est = self.estimate.mean();
+            let changed = (est - self.cut_estimate).abs() > RECUT_CHANGE * self.cut_estimate;
+            if self.deviated || changed {
+                self.recut(x);
+                self.cut_estimate = est;
+            }
+            self.deviated = false;
+        }
         let (mut after, mut site, mut reason, planned) = if retry {
             (1, self.target_pos(0), SiteReason::Retry, None)
         } else {
@@ -622,7 +665,7 @@ impl OnlinePlanner {
             k -= first_flight.min(k);
             k <= budget && s.ugv_arrival(site) <= budget
         };
-        if !fits(self, site) {
+        if self.policy.replans() && !fits(self, site) {
             match self.furthest_feasible(x, site, &fits) {
                 Some((a, p)) => {
                     self.defer(a..after, events);
@@ -654,6 +697,35 @@ impl OnlinePlanner {
             segments: self.outlook(x),
         });
         Some(msg)
+    }
+
+    /// `tether`: cuts the remaining tour afresh from `x` (where the UAV sits on the UGV), with
+    /// every remaining target budgeted at the current cost estimate, and plans on from that
+    /// cut as if it were Phase 1. Keeps the old plan when no cut exists from here (the string
+    /// model's Case 5 still moves the site back if need be).
+    fn recut(&mut self, x: Point2<f64>) {
+        let order: Vec<usize> = self.remaining.iter().copied().collect();
+        let expected = self.estimate.mean() * TETHER_MARGIN;
+        let mut budget = vec![0.0; self.params.targets.len()];
+        for &t in &order {
+            budget[t] = expected;
+        }
+        let budget = cap_budget(&self.params, budget);
+        let start = Pose::new(x, self.ugv.pose.heading);
+        let Ok(plan) = segment_from(&self.params, start, &order, &budget) else {
+            return;
+        };
+        for (i, &t) in plan.order.iter().enumerate() {
+            self.tour_pos[t] = i;
+        }
+        self.plan_counts.clear();
+        let mut c = 0;
+        for s in &plan.segments {
+            c += s.targets.len();
+            self.plan_counts.push(c);
+        }
+        self.phase1 = plan;
+        self.next_plan = 0;
     }
 
     /// The next Phase 1 site ahead of `x`: how many remaining targets lie before it, the point

@@ -128,3 +128,67 @@ fn no_take_off_while_the_reports_are_stale() {
     let d = p.decide(&view(5, depot, 50.0, true), &mut events);
     assert!(matches!(d.action, UavAction::Fly { .. }), "{d:?}");
 }
+
+/// Processes at the first target until the tank runs low, reporting from the depot; returns
+/// the events and whether the planner ever stopped processing.
+fn process_until_low(policy: Policy) -> (Vec<PlannerEvent>, bool) {
+    let mut params = paper_like(vec![Point2::new(25.0, 35.0), Point2::new(25.0, 45.0)]);
+    params.planner.policy = policy;
+    let plan = plan_mission(&params, SegmentOptions::default()).expect("plannable");
+    let mut p = OnlinePlanner::new(params, plan, DT);
+    let depot = Point2::new(25.0, 25.0);
+    let mut events = Vec::new();
+    let mut fuel = 50.0;
+    let mut at = depot;
+    let mut stopped = false;
+    for n in 0..400u64 {
+        if n > 0 {
+            p.observe_ugv(report(n - 1, depot, p.site().seq, None));
+        }
+        let d = p.decide(&view(n, at, fuel, n == 0), &mut events);
+        match d.action {
+            UavAction::Fly { to } => {
+                let step = to - at;
+                at = if step.norm() <= 2.0 * DT {
+                    to
+                } else {
+                    at + step * (2.0 * DT / step.norm())
+                };
+                if n > 0 && at != to && (to - Point2::new(25.0, 35.0)).norm() > 1e-9 {
+                    stopped = true;
+                }
+            }
+            UavAction::Process { .. } => {}
+            UavAction::Land => stopped = true,
+        }
+        if n > 0 {
+            fuel -= 2.0 * DT;
+        }
+        if fuel <= 2.0 * DT {
+            break;
+        }
+    }
+    (events, stopped)
+}
+
+#[test]
+fn offline_never_replans_and_paper_does() {
+    let (events, stopped) = process_until_low(Policy::Offline);
+    assert!(!stopped, "offline stopped processing");
+    assert!(!events.iter().any(|e| matches!(
+        e,
+        PlannerEvent::SiteUpdate {
+            reason: SiteReason::Backtrack | SiteReason::Case5,
+            ..
+        } | PlannerEvent::TargetDeferred { .. }
+    )));
+    let (events, stopped) = process_until_low(Policy::Paper);
+    assert!(stopped);
+    assert!(events.iter().any(|e| matches!(
+        e,
+        PlannerEvent::SiteUpdate {
+            reason: SiteReason::Backtrack,
+            ..
+        }
+    )));
+}

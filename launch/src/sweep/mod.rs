@@ -1,0 +1,440 @@
+//! `tether sweep`: the large-scale study (docs/sweep.md). A grid of missions flown with every
+//! policy on the in-process engine, in parallel; runs.csv, summary.csv and SVG plots out.
+//!
+//! Everything written is a function of the grid alone: seeds come from the cell and the seed
+//! index, results are collected in the study's order whatever the threads do, and the files
+//! record the canonical command (not the flags as typed), so shards merged give the same bytes
+//! as one run.
+
+mod grid;
+mod plots;
+mod record;
+mod scenario;
+mod stats;
+
+pub use grid::{Cell, Fixed, Grid, RunSpec, Shard, mission_seed, parse_axis, parse_policies};
+pub use record::Record;
+pub use scenario::scenario_toml;
+
+use crate::cli::{Cli, Command, SweepArgs};
+use crate::engine::run_mission;
+use crate::exit::{CliError, EXIT_OK};
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use world_sim::{NullSink, Scenario};
+
+pub const DEFAULT_TARGETS: &str = "10..100:10";
+pub const DEFAULT_CAPACITY: &str = "50..500:50";
+pub const DEFAULT_RATIO: &str = "0.2..1.0:0.1";
+pub const DEFAULT_COST_SCALE: &str = "0.25";
+pub const DEFAULT_POLICIES: &str = "paper,offline,reserve,clairvoyant,tether";
+
+pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
+    if !args.merge.is_empty() {
+        return merge(args, out);
+    }
+    let grid = grid_of(args).map_err(CliError::Input)?;
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s).map_err(CliError::Input)?,
+        None => Shard::WHOLE,
+    };
+    let command = canonical_command(&grid);
+    if let Some(dir) = &args.write_scenarios {
+        write_scenarios(&grid, dir)?;
+    }
+    let policies = grid.policies.len();
+    let runs: Vec<RunSpec> = grid
+        .runs()
+        .into_iter()
+        .filter(|r| shard.takes(r, policies))
+        .collect();
+    let threads = args.threads.unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| CliError::Input(format!("--threads: {e}")))?;
+    let bar = ProgressBar::new(runs.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} runs, {per_sec}, eta {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let records = pool.install(|| {
+        runs.par_iter()
+            .map(|r| {
+                let rec = fly(&grid, r);
+                bar.inc(1);
+                rec
+            })
+            .collect::<Result<Vec<Record>, String>>()
+    });
+    bar.finish_and_clear();
+    let records = records.map_err(CliError::Input)?;
+    let wall = start.elapsed().as_secs_f64();
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| CliError::Input(format!("cannot create {}: {e}", args.out.display())))?;
+    let shard_line = (shard != Shard::WHOLE).then_some(shard);
+    write_file(
+        &args.out.join("runs.csv"),
+        &runs_csv(&grid, &command, shard_line, &records),
+    )?;
+    if shard == Shard::WHOLE {
+        write_outputs(&grid, &command, &records, &args.out, out)?;
+    } else {
+        writeln!(
+            out,
+            "shard {}/{}: wrote {} (merge the shards with tether sweep --merge DIR... --out DIR)",
+            shard.k,
+            shard.n,
+            args.out.join("runs.csv").display()
+        )?;
+    }
+    let missions = records.len() as f64 / policies as f64;
+    writeln!(
+        out,
+        "{} runs ({} missions x {} policies) in {:.1} s on {} threads: {:.1} missions/s, {:.1} runs/s",
+        records.len(),
+        missions,
+        policies,
+        wall,
+        pool.current_num_threads(),
+        missions / wall,
+        records.len() as f64 / wall
+    )?;
+    Ok(EXIT_OK)
+}
+
+/// The grid the flags describe (defaults: the paper's study).
+pub fn grid_of(args: &SweepArgs) -> Result<Grid, String> {
+    let axis = |flag: &str, v: &Option<String>, default: &str| {
+        parse_axis(flag, v.as_deref().unwrap_or(default))
+    };
+    let targets = axis("--targets", &args.targets, DEFAULT_TARGETS)?
+        .into_iter()
+        .map(|t| {
+            if (1.0..=100_000.0).contains(&t) && t.fract() == 0.0 {
+                Ok(t as u32)
+            } else {
+                Err(format!(
+                    "--targets: {t} is not a whole number of targets in 1..=100000"
+                ))
+            }
+        })
+        .collect::<Result<Vec<u32>, String>>()?;
+    let capacity = axis("--capacity", &args.capacity, DEFAULT_CAPACITY)?;
+    let ratio = axis("--ratio", &args.ratio, DEFAULT_RATIO)?;
+    let cost_scale = axis("--cost-scale", &args.cost_scale, DEFAULT_COST_SCALE)?;
+    for (flag, values) in [("--capacity", &capacity), ("--ratio", &ratio)] {
+        if let Some(v) = values.iter().find(|v| **v <= 0.0) {
+            return Err(format!("{flag}: {v} must be positive"));
+        }
+    }
+    if let Some(v) = cost_scale.iter().find(|v| **v < 0.0) {
+        return Err(format!("--cost-scale: {v} must not be negative"));
+    }
+    let seeds = args.seeds.unwrap_or(10);
+    if seeds == 0 {
+        return Err("--seeds must be at least 1".into());
+    }
+    let policies = parse_policies(args.policy.as_deref().unwrap_or(DEFAULT_POLICIES))?;
+    let area = args.area.unwrap_or(50.0);
+    let prior_bias = args.prior_bias.unwrap_or(1.0);
+    if !(prior_bias.is_finite() && prior_bias >= 0.0) {
+        return Err(format!(
+            "--prior-bias must be a non-negative factor, got {prior_bias}"
+        ));
+    }
+    let dt = args.dt.unwrap_or(0.1);
+    if !(area.is_finite() && area > 0.0) {
+        return Err(format!(
+            "--area must be a positive number of metres, got {area}"
+        ));
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(format!(
+            "--dt must be a positive number of seconds, got {dt}"
+        ));
+    }
+    let grid = Grid {
+        targets,
+        capacity,
+        ratio,
+        cost_scale,
+        seeds,
+        policies,
+        fixed: Fixed {
+            area,
+            dt,
+            prior_bias,
+        },
+    };
+    // Catch a grid the scenario rules refuse before flying any of it.
+    let cell = grid.cells()[0];
+    let text = scenario_toml(&cell, &grid.fixed, 0, 1, grid.policies[0]);
+    Scenario::from_toml_str(&text, "the sweep's scenario").map_err(|e| e.to_string())?;
+    Ok(grid)
+}
+
+/// Flies one run (a mission the planner refuses is a failed run, not an error).
+fn fly(grid: &Grid, r: &RunSpec) -> Result<Record, String> {
+    let text = scenario_toml(&r.cell, &grid.fixed, r.seed_index, r.seed, r.policy);
+    let scenario = Scenario::from_toml_str(&text, &scenario::file_name(&r.cell, r.seed_index))
+        .map_err(|e| e.to_string())?;
+    let summary = match run_mission(&scenario, &mut NullSink) {
+        Ok(s) => s,
+        Err(e) => world_sim::Summary::unplannable(scenario.params.targets.len(), e.to_string()),
+    };
+    Ok(Record::new(r, grid.fixed.area, grid.fixed.dt, &summary))
+}
+
+/// An axis as the shortest text that parses back to the same values.
+fn axis_text(values: &[f64]) -> String {
+    let list = || {
+        values
+            .iter()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    if values.len() >= 3 {
+        let step = ((values[1] - values[0]) * 1e9).round() / 1e9;
+        let range = format!("{}..{}:{}", values[0], values[values.len() - 1], step);
+        if parse_axis("", &range).ok().as_deref() == Some(values) {
+            return range;
+        }
+    }
+    list()
+}
+
+/// The command that reproduces the study, flags in a fixed order and defaults spelled out.
+pub fn canonical_command(g: &Grid) -> String {
+    let targets: Vec<f64> = g.targets.iter().map(|&t| t as f64).collect();
+    format!(
+        "tether sweep --targets {} --capacity {} --ratio {} --cost-scale {} --seeds {} --policy {} --area {} --dt {} --prior-bias {}",
+        axis_text(&targets),
+        axis_text(&g.capacity),
+        axis_text(&g.ratio),
+        axis_text(&g.cost_scale),
+        g.seeds,
+        g.policies
+            .iter()
+            .map(|p| p.as_str())
+            .collect::<Vec<_>>()
+            .join(","),
+        g.fixed.area,
+        g.fixed.dt,
+        g.fixed.prior_bias
+    )
+}
+
+fn header(kind: &str, g: &Grid, command: &str) -> String {
+    format!(
+        "# tether {kind}, version {}\n# dt: {} s\n# command: {command}\n",
+        protocol::VERSION,
+        g.fixed.dt
+    )
+}
+
+fn runs_csv(g: &Grid, command: &str, shard: Option<Shard>, records: &[Record]) -> String {
+    let mut s = header("sweep runs", g, command);
+    if let Some(sh) = shard {
+        s.push_str(&format!("# shard: {}/{}\n", sh.k, sh.n));
+    }
+    s.push_str(&record::COLUMNS.join(","));
+    s.push('\n');
+    for r in records {
+        s.push_str(&r.to_csv());
+        s.push('\n');
+    }
+    s
+}
+
+/// summary.csv, the plots and the headline table: everything after the runs.
+fn write_outputs(
+    g: &Grid,
+    command: &str,
+    records: &[Record],
+    dir: &Path,
+    out: &mut dyn std::io::Write,
+) -> Result<(), CliError> {
+    let mut s = header("sweep summary", g, command);
+    s.push_str(stats::SUMMARY_COLUMNS);
+    s.push('\n');
+    s.push_str(&stats::summary_rows(records, &g.policies));
+    write_file(&dir.join("summary.csv"), &s)?;
+    let mut p = header("sweep paired differences", g, command);
+    p.push_str(stats::PAIRED_COLUMNS);
+    p.push('\n');
+    p.push_str(&stats::paired_rows(records, &g.policies));
+    write_file(&dir.join("paired.csv"), &p)?;
+    let footer = format!(
+        "tether {} · dt {} s · {} missions\n{command}",
+        protocol::VERSION,
+        g.fixed.dt,
+        g.missions()
+    );
+    for spec in &plots::PLOTS {
+        let svg = plots::plot_svg(records, &g.policies, spec, &footer).map_err(CliError::Input)?;
+        write_file(&dir.join(spec.file), &svg)?;
+    }
+    let table = stats::headline_table(&stats::headlines(records, &g.policies));
+    write!(out, "{table}")?;
+    writeln!(
+        out,
+        "wrote {}/runs.csv, summary.csv, paired.csv and {} plots",
+        dir.display(),
+        plots::PLOTS.len()
+    )?;
+    Ok(())
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
+    std::fs::write(path, text)
+        .map_err(|e| CliError::Input(format!("cannot write {}: {e}", path.display())))
+}
+
+fn write_scenarios(g: &Grid, dir: &PathBuf) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::Input(format!("cannot create {}: {e}", dir.display())))?;
+    for cell in g.cells() {
+        for i in 0..g.seeds {
+            let seed = mission_seed(&cell, &g.fixed, i);
+            let text = scenario_toml(&cell, &g.fixed, i, seed, planner_core::Policy::Paper);
+            write_file(&dir.join(scenario::file_name(&cell, i)), &text)?;
+        }
+    }
+    Ok(())
+}
+
+/// One shard's runs.csv, read back.
+struct ShardFile {
+    path: PathBuf,
+    version: String,
+    command: String,
+    shard: Shard,
+    records: Vec<Record>,
+}
+
+fn read_shard(dir: &Path) -> Result<ShardFile, String> {
+    let path = if dir.is_dir() {
+        dir.join("runs.csv")
+    } else {
+        dir.to_path_buf()
+    };
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let at = |n: usize, m: String| format!("{}:{n}: {m}", path.display());
+    let (mut version, mut command, mut shard) = (None, None, Shard::WHOLE);
+    let mut records = Vec::new();
+    let mut header_seen = false;
+    for (i, line) in text.lines().enumerate() {
+        if let Some(rest) = line.strip_prefix("# ") {
+            if let Some(v) = rest.strip_prefix("tether sweep runs, version ") {
+                version = Some(v.to_string());
+            } else if let Some(c) = rest.strip_prefix("command: ") {
+                command = Some(c.to_string());
+            } else if let Some(s) = rest.strip_prefix("shard: ") {
+                shard = Shard::parse(s).map_err(|e| at(i + 1, e))?;
+            }
+            continue;
+        }
+        if !header_seen {
+            if line != record::COLUMNS.join(",") {
+                return Err(at(i + 1, "not the runs.csv header of this version".into()));
+            }
+            header_seen = true;
+            continue;
+        }
+        records.push(Record::from_csv(line).map_err(|e| at(i + 1, e))?);
+    }
+    Ok(ShardFile {
+        version: version.ok_or_else(|| {
+            format!(
+                "{}: no version line; not a tether sweep runs.csv",
+                path.display()
+            )
+        })?,
+        command: command.ok_or_else(|| format!("{}: no command line", path.display()))?,
+        path,
+        shard,
+        records,
+    })
+}
+
+/// `--merge DIR...`: the shards' runs, checked complete and consistent, written as one run
+/// would have written them.
+fn merge(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
+    let files = args
+        .merge
+        .iter()
+        .map(|d| read_shard(d))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(CliError::Input)?;
+    let first = &files[0];
+    for f in &files[1..] {
+        if f.version != first.version || f.command != first.command {
+            return Err(CliError::Input(format!(
+                "{} and {} come from different studies (version or command differ)",
+                first.path.display(),
+                f.path.display()
+            )));
+        }
+    }
+    if first.version != protocol::VERSION {
+        return Err(CliError::Input(format!(
+            "{} was written by tether {}, this is {}",
+            first.path.display(),
+            first.version,
+            protocol::VERSION
+        )));
+    }
+    let n = first.shard.n;
+    let mut ks: Vec<u32> = files.iter().map(|f| f.shard.k).collect();
+    ks.sort_unstable();
+    if files.iter().any(|f| f.shard.n != n) || ks != (1..=n).collect::<Vec<_>>() {
+        return Err(CliError::Input(format!(
+            "the shards given are {} of a study split {n} ways: give each of 1/{n}..{n}/{n} once",
+            ks.iter()
+                .map(|k| format!("{k}/{n}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    let argv = first.command.split_whitespace();
+    let grid = match Cli::try_parse_from(argv) {
+        Ok(Cli {
+            command: Command::Sweep(a),
+        }) => grid_of(&a).map_err(CliError::Input)?,
+        _ => {
+            return Err(CliError::Input(format!(
+                "{}: cannot read its command line",
+                first.path.display()
+            )));
+        }
+    };
+    let mut records: Vec<Record> = files.into_iter().flat_map(|f| f.records).collect();
+    records.sort_by_key(|r| r.run);
+    let total = grid.missions() * grid.policies.len();
+    let complete = records.len() == total && records.iter().enumerate().all(|(i, r)| r.run == i);
+    if !complete {
+        return Err(CliError::Input(format!(
+            "the shards hold {} runs where the study has {total} (or some run twice): was a shard cut short?",
+            records.len()
+        )));
+    }
+    let command = canonical_command(&grid);
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| CliError::Input(format!("cannot create {}: {e}", args.out.display())))?;
+    write_file(
+        &args.out.join("runs.csv"),
+        &runs_csv(&grid, &command, None, &records),
+    )?;
+    write_outputs(&grid, &command, &records, &args.out, out)?;
+    Ok(EXIT_OK)
+}

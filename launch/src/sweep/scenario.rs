@@ -1,0 +1,89 @@
+//! The scenario of one mission of a study, as TOML text: the sweep parses the same text
+//! `tether sim` would read from a file, so a row of runs.csv is what `tether sim` gives for the
+//! file `--write-scenarios` writes (docs/sweep.md).
+//!
+//! Fixed for every mission (the paper's vehicles): UAV 2 m/s, 1 fuel unit per metre, 10 s to
+//! refuel; UGV turning at 0.4 rad/s; depot in the middle of the square; abandoned targets
+//! restart. Processing costs are uniform in [scale * C / 6, scale * C] for tank C (the paper's
+//! 2..12 for C = 50 at scale 0.24); the operator declares their mean (`expected_cost`) and
+//! their maximum (`reserve_per_target`) as public priors.
+
+use super::grid::{Cell, Fixed};
+use planner_core::Policy;
+use std::fmt::Write;
+
+/// m/s, the UAV's speed in every mission (the UGV's is `ratio` times it).
+pub const UAV_SPEED: f64 = 2.0;
+/// fuel units per metre.
+pub const FUEL_PER_METRE: f64 = 1.0;
+/// s landed to refuel.
+pub const REFUEL_TIME: f64 = 10.0;
+/// rad/s, the UGV's turn rate (the paper's Scout 2.0).
+pub const UGV_TURN_RATE: f64 = 0.4;
+/// The smallest cost as a fraction of the largest.
+pub const MIN_COST_SHARE: f64 = 1.0 / 6.0;
+
+/// The scenario text of a mission flown with `policy`.
+pub fn scenario_toml(
+    cell: &Cell,
+    fixed: &Fixed,
+    seed_index: u32,
+    seed: u64,
+    policy: Policy,
+) -> String {
+    let c = cell.capacity;
+    let max_cost = cell.cost_scale * c;
+    let min_cost = max_cost * MIN_COST_SHARE;
+    let mean_cost = (min_cost + max_cost) / 2.0;
+    let a = fixed.area;
+    let n = cell.targets as f64;
+    // Generous: three times the time to hover through every cost at its largest, fly an area's
+    // side per target and refuel once per target, plus an hour.
+    let max_time = (3600.0
+        + 3.0 * n * (max_cost / (UAV_SPEED * FUEL_PER_METRE) + a / UAV_SPEED + REFUEL_TIME))
+        .ceil();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# tether sweep: targets {}, capacity {}, ratio {}, cost scale {}, seed index {}",
+        cell.targets, cell.capacity, cell.ratio, cell.cost_scale, seed_index
+    );
+    let _ = writeln!(
+        s,
+        "name = \"sweep-t{}-c{}-r{}-s{}-{}\"",
+        cell.targets, cell.capacity, cell.ratio, cell.cost_scale, seed_index
+    );
+    let _ = writeln!(s, "seed = {seed}");
+    let _ = writeln!(s, "depot = [{:?}, {:?}]", a / 2.0, a / 2.0);
+    let _ = writeln!(s, "\n[area]\nwidth = {a:?}\nheight = {a:?}");
+    let _ = writeln!(
+        s,
+        "\n[uav]\nspeed = {UAV_SPEED:?}\nfuel_capacity = {c:?}\nfuel_per_metre = {FUEL_PER_METRE:?}\nrefuel_time = {REFUEL_TIME:?}"
+    );
+    let _ = writeln!(
+        s,
+        "\n[ugv]\nspeed = {:?}\nturn_rate = {UGV_TURN_RATE:?}\nheading = 0.0",
+        cell.ratio * UAV_SPEED
+    );
+    let _ = writeln!(s, "\n[targets]\nrandom = {}", cell.targets);
+    let _ = writeln!(
+        s,
+        "\n[processing]\nmodel = \"uniform\"\nmin = {min_cost:?}\nmax = {max_cost:?}\non_abandon = \"restart\""
+    );
+    let _ = writeln!(
+        s,
+        "\n[planner]\npolicy = \"{policy}\"\nexpected_cost = {:?}\nreserve_per_target = {:?}",
+        mean_cost * fixed.prior_bias,
+        max_cost * fixed.prior_bias
+    );
+    let _ = writeln!(s, "\n[sim]\ndt = {:?}\nmax_time = {max_time:?}", fixed.dt);
+    s
+}
+
+/// The file name `--write-scenarios` gives a mission.
+pub fn file_name(cell: &Cell, seed_index: u32) -> String {
+    format!(
+        "t{}-c{}-r{}-s{}-{}.toml",
+        cell.targets, cell.capacity, cell.ratio, cell.cost_scale, seed_index
+    )
+}

@@ -1,0 +1,315 @@
+//! A mission as drawn from its event log alone: the tracks of both vehicles, the refuel sites
+//! as planned and as moved, the rendezvous, and what happened to every target. `tether render`
+//! (and the replay page) read this, never the planner, so any log in the docs/events.md format
+//! can be drawn.
+
+use protocol::{Event, LogLine, UavMode};
+
+/// One UAV sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UavSample {
+    pub t: f64,
+    pub x: f64,
+    pub y: f64,
+    /// fuel units
+    pub fuel: f64,
+    pub mode: UavMode,
+}
+
+/// One UGV sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UgvSample {
+    pub t: f64,
+    pub x: f64,
+    pub y: f64,
+    /// rad
+    pub heading: f64,
+}
+
+/// A refuel site as placed at `t`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SiteMove {
+    pub t: f64,
+    pub segment: u32,
+    pub x: f64,
+    pub y: f64,
+    pub reason: String,
+}
+
+/// A refuel site's move off the plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SiteShift {
+    /// s, when the move began.
+    pub t: f64,
+    pub from: [f64; 2],
+    pub to: [f64; 2],
+    /// `backtrack`, `case5` or `fallback`.
+    pub reason: String,
+}
+
+/// What became of a target, for marking it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TargetFate {
+    pub processed: bool,
+    /// s, when processing finished.
+    pub done_at: Option<f64>,
+    pub deferred: u32,
+    pub abandoned: u32,
+    pub unserviceable: bool,
+}
+
+/// A moment the string model acted on: the start of a backtracking episode or an abandonment,
+/// with the UAV's and UGV's state then.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KeyMoment {
+    pub t: f64,
+    pub uav: UavSample,
+    pub ugv: UgvSample,
+    /// true: Case 4 (abandon); false: a backtrack.
+    pub abandon: bool,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trace {
+    pub scenario: String,
+    pub policy: String,
+    pub dt: f64,
+    pub depot: [f64; 2],
+    pub targets: Vec<[f64; 2]>,
+    /// m/s
+    pub uav_speed: f64,
+    pub ugv_speed: f64,
+    pub fuel_capacity: f64,
+    pub fuel_per_metre: f64,
+    pub reserve: f64,
+    pub rendezvous_radius: f64,
+    pub uav: Vec<UavSample>,
+    pub ugv: Vec<UgvSample>,
+    /// The sites of the first `plan` event (Phase 1 as flown).
+    pub planned: Vec<[f64; 2]>,
+    pub sites: Vec<SiteMove>,
+    /// Where sites moved: a backtracking episode from the site in force to where it ended, a
+    /// Case 5 move from the site the previous plan had for that segment, a fallback from the
+    /// unacknowledged site.
+    pub moves: Vec<SiteShift>,
+    /// (t, x, y) of every landing on the UGV.
+    pub refuels: Vec<(f64, f64, f64)>,
+    pub fates: Vec<TargetFate>,
+    pub moments: Vec<KeyMoment>,
+    /// The log's events other than the samples, in order (for lists of what happened).
+    pub events: Vec<LogLine>,
+    pub status: Option<String>,
+    pub reason: Option<String>,
+    /// s, the last line's time.
+    pub end: f64,
+}
+
+impl Trace {
+    /// Reads a parsed log; the error says what is missing or out of place.
+    pub fn from_log(lines: &[LogLine]) -> Result<Trace, String> {
+        let Some(first) = lines.first() else {
+            return Err("the log is empty".into());
+        };
+        let Event::MissionStart {
+            scenario,
+            dt,
+            depot,
+            targets,
+            uav,
+            ugv,
+            rendezvous_radius,
+            policy,
+            ..
+        } = &first.event
+        else {
+            return Err("the first line is not mission_start".into());
+        };
+        let n = targets.len();
+        let mut tr = Trace {
+            scenario: scenario.clone(),
+            policy: policy.to_string(),
+            dt: *dt,
+            depot: *depot,
+            targets: targets.clone(),
+            uav_speed: uav.speed,
+            ugv_speed: ugv.speed,
+            fuel_capacity: uav.fuel_capacity,
+            fuel_per_metre: uav.fuel_per_metre,
+            reserve: uav.reserve,
+            rendezvous_radius: *rendezvous_radius,
+            uav: Vec::new(),
+            ugv: Vec::new(),
+            planned: Vec::new(),
+            sites: Vec::new(),
+            moves: Vec::new(),
+            refuels: Vec::new(),
+            fates: vec![TargetFate::default(); n],
+            moments: Vec::new(),
+            events: Vec::new(),
+            status: None,
+            reason: None,
+            end: 0.0,
+        };
+        let target = |i: usize, what: &str| {
+            if i < n {
+                Ok(i)
+            } else {
+                Err(format!("{what} names target {i}, the mission has {n}"))
+            }
+        };
+        let mut last_backtrack: Option<f64> = None;
+        // The latest plan's site per segment, and the site in force.
+        let mut plan_ends: Vec<(u32, [f64; 2])> = Vec::new();
+        let mut current: Option<[f64; 2]> = None;
+        for line in &lines[1..] {
+            let t = line.t;
+            tr.end = tr.end.max(t);
+            match &line.event {
+                Event::Uav { x, y, fuel, mode } => tr.uav.push(UavSample {
+                    t,
+                    x: *x,
+                    y: *y,
+                    fuel: *fuel,
+                    mode: *mode,
+                }),
+                Event::Ugv { x, y, heading } => tr.ugv.push(UgvSample {
+                    t,
+                    x: *x,
+                    y: *y,
+                    heading: *heading,
+                }),
+                other => {
+                    match other {
+                        Event::Plan { segments } => {
+                            if tr.planned.is_empty() {
+                                tr.planned = segments.iter().map(|s| s.end).collect();
+                            }
+                            plan_ends = segments.iter().map(|s| (s.segment, s.end)).collect();
+                        }
+                        Event::SiteUpdate {
+                            segment,
+                            x,
+                            y,
+                            reason,
+                        } => {
+                            let to = [*x, *y];
+                            let from = match reason.as_str() {
+                                "case5" => plan_ends
+                                    .iter()
+                                    .find(|(k, _)| k == segment)
+                                    .map(|(_, e)| *e),
+                                "backtrack" | "fallback" => current,
+                                _ => None,
+                            };
+                            if reason == "backtrack" {
+                                // One episode is a run of consecutive ticks: extend it.
+                                let extends = last_backtrack.is_some_and(|b| t - b <= 1.5 * tr.dt);
+                                match tr.moves.last_mut() {
+                                    Some(m) if extends && m.reason == "backtrack" => m.to = to,
+                                    _ => {
+                                        tr.moment(t, false);
+                                        if let Some(from) = from {
+                                            tr.moves.push(SiteShift {
+                                                t,
+                                                from,
+                                                to,
+                                                reason: reason.clone(),
+                                            });
+                                        }
+                                    }
+                                }
+                                last_backtrack = Some(t);
+                            } else if let Some(from) = from {
+                                tr.moves.push(SiteShift {
+                                    t,
+                                    from,
+                                    to,
+                                    reason: reason.clone(),
+                                });
+                            }
+                            current = Some(to);
+                            tr.sites.push(SiteMove {
+                                t,
+                                segment: *segment,
+                                x: *x,
+                                y: *y,
+                                reason: reason.clone(),
+                            });
+                        }
+                        Event::RefuelStart { x, y } => tr.refuels.push((t, *x, *y)),
+                        Event::ProcessingDone { target: i, .. } => {
+                            let f = &mut tr.fates[target(*i, "processing_done")?];
+                            f.processed = true;
+                            f.done_at = Some(t);
+                        }
+                        Event::ProcessingAbandoned { target: i } => {
+                            tr.fates[target(*i, "processing_abandoned")?].abandoned += 1;
+                            tr.moment(t, true);
+                        }
+                        Event::TargetDeferred { target: i, .. } => {
+                            tr.fates[target(*i, "target_deferred")?].deferred += 1;
+                        }
+                        Event::TargetUnserviceable { target: i, .. } => {
+                            tr.fates[target(*i, "target_unserviceable")?].unserviceable = true;
+                        }
+                        Event::ProcessingStart { target: i } => {
+                            target(*i, "processing_start")?;
+                        }
+                        Event::MissionEnd { status, reason, .. } => {
+                            tr.status = Some(status.clone());
+                            tr.reason = Some(reason.clone());
+                        }
+                        _ => {}
+                    }
+                    tr.events.push(line.clone());
+                }
+            }
+        }
+        if tr.uav.is_empty() || tr.ugv.is_empty() {
+            return Err("the log has no uav or ugv lines".into());
+        }
+        Ok(tr)
+    }
+
+    /// Records a key moment at `t` with the latest samples.
+    fn moment(&mut self, t: f64, abandon: bool) {
+        if let (Some(&uav), Some(&ugv)) = (self.uav.last(), self.ugv.last()) {
+            self.moments.push(KeyMoment {
+                t,
+                uav,
+                ugv,
+                abandon,
+            });
+        }
+    }
+
+    /// m: how far the UGV can drive in the time the UAV's fuel keeps it airborne — the radius
+    /// of the disk the next refuel site must stay in.
+    pub fn ugv_reach(&self, uav_fuel: f64) -> f64 {
+        let burn = self.uav_speed * self.fuel_per_metre;
+        ((uav_fuel - self.reserve).max(0.0) / burn) * self.ugv_speed
+    }
+
+    /// [min x, min y, max x, max y] of everything drawn.
+    pub fn extent(&self) -> [f64; 4] {
+        let mut b = [self.depot[0], self.depot[1], self.depot[0], self.depot[1]];
+        let mut add = |x: f64, y: f64| {
+            if x.is_finite() && y.is_finite() {
+                b[0] = b[0].min(x);
+                b[1] = b[1].min(y);
+                b[2] = b[2].max(x);
+                b[3] = b[3].max(y);
+            }
+        };
+        for t in &self.targets {
+            add(t[0], t[1]);
+        }
+        for s in &self.uav {
+            add(s.x, s.y);
+        }
+        for s in &self.ugv {
+            add(s.x, s.y);
+        }
+        b
+    }
+}

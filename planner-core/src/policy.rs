@@ -1,0 +1,263 @@
+//! Planning policies: how Phase 1 leaves room for processing and how much Phase 2 replans.
+//!
+//! Every policy but `offline` runs the same string model online, so the safety invariant (the
+//! refuel site reachable by both vehicles at every tick) is the one the paper's policy keeps;
+//! what differs is where Phase 1 puts the sites (how much processing fuel each segment budgets)
+//! and, for `tether`, that the remaining tour is cut afresh at every rendezvous. docs/policies.md
+//! has the comparison.
+
+use crate::params::MissionParams;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+use thiserror::Error;
+
+/// Which planner the UAV runs.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, Default,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Policy {
+    /// The paper's string model on a zero-slack Phase 1 plan.
+    #[default]
+    Paper,
+    /// The Phase 1 plan flown as it is: no backtracking, no deferral, no abandonment.
+    Offline,
+    /// Phase 1 budgets `planner.reserve_per_target` fuel units for every target.
+    Reserve,
+    /// Phase 1 budgets each target's true cost (an oracle input: the in-process engine only).
+    Clairvoyant,
+    /// Budgets the declared expected cost, refined by the costs it observes, and re-cuts the
+    /// remaining tour at every rendezvous.
+    Tether,
+}
+
+impl Policy {
+    pub const ALL: [Policy; 5] = [
+        Policy::Paper,
+        Policy::Offline,
+        Policy::Reserve,
+        Policy::Clairvoyant,
+        Policy::Tether,
+    ];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Policy::Paper => "paper",
+            Policy::Offline => "offline",
+            Policy::Reserve => "reserve",
+            Policy::Clairvoyant => "clairvoyant",
+            Policy::Tether => "tether",
+        }
+    }
+
+    /// Whether the policy runs the online string model (backtracking, Case 4, Case 5).
+    pub fn replans(self) -> bool {
+        self != Policy::Offline
+    }
+
+    /// Whether the policy needs the hidden costs (only an in-process engine can give them).
+    pub fn needs_oracle(self) -> bool {
+        self == Policy::Clairvoyant
+    }
+}
+
+impl fmt::Display for Policy {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+#[derive(Debug, Error, PartialEq)]
+#[error("unknown policy \"{0}\": expected one of paper, offline, reserve, clairvoyant, tether")]
+pub struct UnknownPolicy(pub String);
+
+impl FromStr for Policy {
+    type Err = UnknownPolicy;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Policy::ALL
+            .into_iter()
+            .find(|p| p.as_str() == s)
+            .ok_or_else(|| UnknownPolicy(s.to_string()))
+    }
+}
+
+/// The planner's configuration: public, declared by the operator in the scenario's `[planner]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct PlannerParams {
+    pub policy: Policy,
+    /// Fuel units per target: the operator's prior on the mean processing cost (`tether`).
+    pub expected_cost: Option<f64>,
+    /// Fuel units Phase 1 budgets for every target under `reserve`.
+    pub reserve_per_target: Option<f64>,
+}
+
+/// `tether` budgets this multiple of the expected cost per target: a segment's costs vary
+/// around their mean, and an overrun costs more (a backtrack, deferrals, at worst a restart)
+/// than the spare fuel of an underrun. Chosen on a tuning grid disjoint from the default study
+/// (docs/policies.md): 1.0 -20.2 %, 1.15 -22.6 %, 1.3 -23.4 %, 1.45 -22.7 %, 1.6 -21.5 % mission
+/// time against `paper`.
+pub const TETHER_MARGIN: f64 = 1.3;
+
+/// `tether` re-cuts the tour ahead when its cost estimate moved by more than this share since
+/// the last cut (or the site left the plan).
+pub const RECUT_CHANGE: f64 = 0.1;
+
+/// Weight of the declared prior, in observed targets, when `tether` refines its estimate.
+pub const PRIOR_WEIGHT: f64 = 4.0;
+
+/// Largest share of a tank's range one target's budget may take: beyond it no segmentation might
+/// exist, and the online model handles whatever the budget does not cover.
+pub const MAX_BUDGET_SHARE: f64 = 0.5;
+
+#[derive(Debug, Error, PartialEq)]
+pub enum PolicyError {
+    #[error(
+        "policy \"clairvoyant\" plans with the true processing costs, which only the in-process \
+         engine has (tether sim, tether sweep); tether run and the agent processes cannot use it"
+    )]
+    NoOracle,
+    #[error(
+        "policy \"reserve\" needs planner.reserve_per_target (fuel units per target), or \
+         planner.expected_cost to derive it from"
+    )]
+    NoReserve,
+    #[error("the oracle gave {got} costs for {want} targets")]
+    OracleSize { got: usize, want: usize },
+}
+
+impl PlannerParams {
+    /// The reserve `reserve` budgets per target: declared, else twice the expected cost.
+    pub fn reserve(&self) -> Option<f64> {
+        self.reserve_per_target
+            .or(self.expected_cost.map(|c| 2.0 * c))
+    }
+
+    /// What a policy may be run with: `reserve` needs its reserve, `clairvoyant` its oracle.
+    pub fn check(&self, oracle: Option<&[f64]>) -> Result<(), PolicyError> {
+        match self.policy {
+            Policy::Reserve if self.reserve().is_none() => Err(PolicyError::NoReserve),
+            Policy::Clairvoyant if oracle.is_none() => Err(PolicyError::NoOracle),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Fuel units Phase 1 budgets for each target (scenario order), capped at
+/// [`MAX_BUDGET_SHARE`] of the usable tank. `oracle`: the true costs, for `clairvoyant` only
+/// (ignored by every other policy).
+pub fn phase1_budget(
+    params: &MissionParams,
+    oracle: Option<&[f64]>,
+) -> Result<Vec<f64>, PolicyError> {
+    let n = params.targets.len();
+    let p = &params.planner;
+    p.check(oracle)?;
+    let raw: Vec<f64> = match p.policy {
+        Policy::Paper | Policy::Offline => vec![0.0; n],
+        Policy::Reserve => vec![p.reserve().unwrap_or(0.0); n],
+        Policy::Tether => vec![p.expected_cost.unwrap_or(0.0) * TETHER_MARGIN; n],
+        Policy::Clairvoyant => {
+            let costs = oracle.ok_or(PolicyError::NoOracle)?;
+            if costs.len() != n {
+                return Err(PolicyError::OracleSize {
+                    got: costs.len(),
+                    want: n,
+                });
+            }
+            costs.to_vec()
+        }
+    };
+    Ok(cap_budget(params, raw))
+}
+
+/// Caps every budget at [`MAX_BUDGET_SHARE`] of the usable tank (negative or NaN read as 0).
+pub fn cap_budget(params: &MissionParams, mut budget: Vec<f64>) -> Vec<f64> {
+    let cap = MAX_BUDGET_SHARE * params.uav.usable_fuel();
+    for b in &mut budget {
+        *b = if b.is_finite() {
+            b.clamp(0.0, cap)
+        } else {
+            0.0
+        };
+    }
+    budget
+}
+
+/// `tether`'s running estimate of a target's cost: the declared prior counted as
+/// [`PRIOR_WEIGHT`] observations, plus every cost observed so far (fuel units).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CostEstimate {
+    prior: Option<f64>,
+    sum: f64,
+    count: u32,
+}
+
+impl CostEstimate {
+    pub fn new(prior: Option<f64>) -> Self {
+        Self {
+            prior,
+            sum: 0.0,
+            count: 0,
+        }
+    }
+
+    /// A target finished after `fuel` units of processing.
+    pub fn observe(&mut self, fuel: f64) {
+        if fuel.is_finite() && fuel >= 0.0 {
+            self.sum += fuel;
+            self.count += 1;
+        }
+    }
+
+    /// Fuel units to budget for a target not yet processed.
+    pub fn mean(&self) -> f64 {
+        let k = self.count as f64;
+        match self.prior {
+            Some(p) => (PRIOR_WEIGHT * p + self.sum) / (PRIOR_WEIGHT + k),
+            None if self.count > 0 => self.sum / k,
+            None => 0.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for p in Policy::ALL {
+            assert_eq!(p.as_str().parse::<Policy>(), Ok(p));
+        }
+        assert!("greedy".parse::<Policy>().is_err());
+    }
+
+    #[test]
+    fn estimate_moves_from_prior_to_data() {
+        let mut e = CostEstimate::new(Some(10.0));
+        assert_eq!(e.mean(), 10.0);
+        for _ in 0..4 {
+            e.observe(2.0);
+        }
+        assert_eq!(e.mean(), 6.0);
+        let mut none = CostEstimate::new(None);
+        assert_eq!(none.mean(), 0.0);
+        none.observe(3.0);
+        assert_eq!(none.mean(), 3.0);
+    }
+
+    #[test]
+    fn clairvoyant_needs_its_oracle() {
+        let mut p = PlannerParams {
+            policy: Policy::Clairvoyant,
+            ..Default::default()
+        };
+        assert_eq!(p.check(None), Err(PolicyError::NoOracle));
+        assert_eq!(p.check(Some(&[1.0])), Ok(()));
+        p.policy = Policy::Reserve;
+        assert_eq!(p.check(None), Err(PolicyError::NoReserve));
+        p.expected_cost = Some(3.0);
+        assert_eq!(p.reserve(), Some(6.0));
+    }
+}

@@ -1,0 +1,80 @@
+//! Command-line overrides of a scenario's `[planner]` (docs/policies.md), shared by every
+//! command that loads a scenario, so `--policy` means the same on `sim`, `run`, `plan` and the
+//! world process. `tether run` hands them on to the world, which gives the agents the result
+//! with the mission spec.
+
+use crate::Scenario;
+use clap::Args;
+use planner_core::Policy;
+
+#[derive(Debug, Clone, Default, Args)]
+pub struct PolicyArgs {
+    /// Planning policy: paper, offline, reserve, clairvoyant or tether (overrides
+    /// planner.policy).
+    #[arg(long, value_name = "NAME")]
+    pub policy: Option<Policy>,
+    /// Fuel units: the declared prior on a target's processing cost (overrides
+    /// planner.expected_cost).
+    #[arg(long, value_name = "FUEL")]
+    pub expected_cost: Option<f64>,
+    /// Fuel units Phase 1 sets aside per target under `reserve` (overrides
+    /// planner.reserve_per_target).
+    #[arg(long, value_name = "FUEL")]
+    pub reserve_per_target: Option<f64>,
+}
+
+impl PolicyArgs {
+    /// Applies the overrides and checks the policy has what it needs (the oracle aside: only
+    /// the caller knows whether it can give one). The error names the flag or field.
+    pub fn apply(&self, scenario: &mut Scenario) -> Result<(), String> {
+        let p = &mut scenario.params.planner;
+        for (flag, v, slot) in [
+            ("--expected-cost", self.expected_cost, &mut p.expected_cost),
+            (
+                "--reserve-per-target",
+                self.reserve_per_target,
+                &mut p.reserve_per_target,
+            ),
+        ] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(format!(
+                        "{flag} must be a non-negative number of fuel units, got {v}"
+                    ));
+                }
+                *slot = Some(v);
+            }
+        }
+        if let Some(policy) = self.policy {
+            p.policy = policy;
+        }
+        match p.check(Some(&[])) {
+            Ok(()) => Ok(()),
+            Err(e) => Err(e.to_string()),
+        }
+    }
+
+    /// The flags again, for a child process.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Some(p) = self.policy {
+            out.extend(["--policy".to_string(), p.to_string()]);
+        }
+        if let Some(c) = self.expected_cost {
+            out.extend(["--expected-cost".to_string(), c.to_string()]);
+        }
+        if let Some(r) = self.reserve_per_target {
+            out.extend(["--reserve-per-target".to_string(), r.to_string()]);
+        }
+        out
+    }
+}
+
+/// Refuses a policy that needs the hidden costs where no in-process engine can give them.
+pub fn refuse_oracle(scenario: &Scenario) -> Result<(), String> {
+    scenario
+        .params
+        .planner
+        .check(None)
+        .map_err(|e| e.to_string())
+}
