@@ -192,7 +192,8 @@ pub fn assert_all_completed(outs: &[Output; 3]) {
     assert_eq!(
         codes,
         vec![Some(0), Some(0), Some(0)],
-        "world: {}\nuav: {}\nugv: {}",
+        "world: {}{}\nuav: {}\nugv: {}",
+        stdout(&outs[0]),
         stderr(&outs[0]),
         stderr(&outs[1]),
         stderr(&outs[2])

@@ -158,7 +158,8 @@ fn a_mission_completes_across_three_namespaced_hosts() {
         "the three-host log equals tether sim's"
     );
 
-    // Real time: a short mission at ten times real time.
+    // Real time: a short mission at five times real time (at ten, a scheduling hiccup of the
+    // shared 2-core CI machine once cost a mission).
     let short = out.join("short.toml");
     let t = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
     let (a, b) = (
@@ -178,11 +179,11 @@ fn a_mission_completes_across_three_namespaced_hosts() {
     let m = start_mission(
         BIN,
         short.to_str().unwrap(),
-        // Real latency across the bridge counts against the radio's bound at ten times real
+        // Real latency across the bridge counts against the radio's bound at five times real
         // time (docs/faults.md): declare one, as a user of a real network would.
         &[
             s("--rtf"),
-            s("10"),
+            s("5"),
             s("--max-delay"),
             s("0.5"),
             s("--events"),

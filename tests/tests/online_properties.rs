@@ -2,11 +2,14 @@
 //! 0.2-1.0, processing costs from 0 up to a large share of the tank, restart and resume, several
 //! tick lengths, with and without a fuel reserve. Every mission's log passes `tether check`'s
 //! rules and no mission runs dry — also when the radio is late, lossy, doubling and reordering,
-//! as long as the faults stay within the declared bound the planner plans with.
+//! as long as the faults stay within the declared bound the planner plans with — and the same
+//! for every policy that replans (reserve, clairvoyant, tether), with priors right or wrong.
 
 use launch::check::check_events;
 use launch::engine::run_mission;
-use planner_core::{AbandonRule, CommsParams, MissionParams, Point2, UavParams, UgvParams};
+use planner_core::{
+    AbandonRule, CommsParams, MissionParams, PlannerParams, Point2, Policy, UavParams, UgvParams,
+};
 use proptest::prelude::*;
 use protocol::faults::{FaultProfile, Link, Outage};
 use world_sim::{Area, ProcessingModel, Scenario, SimParams, VecSink};
@@ -77,6 +80,7 @@ fn scenario() -> impl Strategy<Value = Case> {
                             AbandonRule::Restart
                         },
                         comms: Default::default(),
+                        planner: Default::default(),
                     },
                     processing: ProcessingModel::Fixed { values },
                     sim: SimParams {
@@ -191,6 +195,45 @@ proptest! {
 
     #[test]
     fn random_missions_pass_the_checker_with_no_depletion(case in scenario()) {
+        fly(&case)?;
+    }
+}
+
+/// A mission of `base` flown by a replanning policy other than `paper`, with declared priors
+/// from a tenth to three times the costs' true mean (or none).
+fn with_policy(base: impl Strategy<Value = Case>) -> impl Strategy<Value = Case> {
+    (
+        base,
+        prop::sample::select(vec![Policy::Reserve, Policy::Clairvoyant, Policy::Tether]),
+        prop_oneof![Just(None), (0.1..3.0f64).prop_map(Some)],
+    )
+        .prop_map(|(Case(mut s), policy, bias)| {
+            let costs = s.draw_costs();
+            let mean = costs.iter().sum::<f64>() / costs.len().max(1) as f64;
+            let expected = bias.map(|b| b * mean);
+            s.params.planner = PlannerParams {
+                policy,
+                expected_cost: expected,
+                reserve_per_target: Some(bias.unwrap_or(1.0) * mean * 1.7),
+            };
+            Case(s)
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 900, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0x9011), ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_replanning_policy_passes_the_checker_with_no_depletion(case in with_policy(scenario())) {
+        fly(&case)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0x9012), ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_replanning_policy_survives_faults_within_the_bound(case in with_policy(faulty())) {
         fly(&case)?;
     }
 }

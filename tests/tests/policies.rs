@@ -1,0 +1,301 @@
+//! The policies and the mission picture as a user meets them: `--policy` on plan, sim and run,
+//! the `[planner]` table, the oracle refused outside the in-process engine, and `tether render`
+//! / `--svg`.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use tests::{run_cli, stderr, stdout};
+
+fn tether(args: &[&str]) -> std::process::Output {
+    run_cli(env!("CARGO_BIN_EXE_tether-under-test"), args)
+}
+
+fn out_dir() -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("policies");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn summary(o: &std::process::Output) -> Value {
+    serde_json::from_str(stdout(o).lines().last().expect("a summary line")).expect("JSON")
+}
+
+fn write(name: &str, text: &str) -> PathBuf {
+    let p = out_dir().join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn every_policy_flies_the_paper_mission_and_its_log_checks() {
+    for (policy, status) in [
+        ("paper", "completed"),
+        ("offline", "failed"),
+        ("reserve", "completed"),
+        ("clairvoyant", "completed"),
+        ("tether", "completed"),
+    ] {
+        let log = out_dir().join(format!("paper-{policy}.jsonl"));
+        let o = tether(&[
+            "sim",
+            "scenarios/paper.toml",
+            "--policy",
+            policy,
+            "--expected-cost",
+            "7",
+            "--events",
+            log.to_str().unwrap(),
+        ]);
+        let s = summary(&o);
+        assert_eq!(s["status"], status, "{policy}: {s}");
+        assert_eq!(
+            o.status.code(),
+            Some(if status == "completed" { 0 } else { 1 })
+        );
+        let text = std::fs::read_to_string(&log).unwrap();
+        let start: Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+        assert_eq!(start["policy"], policy);
+        assert_eq!(start["expected_cost"], 7.0);
+        if policy == "offline" {
+            assert_eq!(s["fuel_depletions"], 1);
+            assert_eq!(s["backtracks"], 0);
+            assert!(s["reason"].as_str().unwrap().starts_with("fuel depletion"));
+        } else {
+            // The checker knows nothing of policies: the same rules hold for every one.
+            let c = tether(&["check", log.to_str().unwrap()]);
+            assert!(c.status.success(), "{policy}: {}", stdout(&c));
+        }
+    }
+}
+
+#[test]
+fn tether_beats_paper_on_the_paper_mission() {
+    let time = |policy: &str| {
+        let s = summary(&tether(&[
+            "sim",
+            "scenarios/paper.toml",
+            "--policy",
+            policy,
+            "--expected-cost",
+            "7",
+        ]));
+        s["mission_time"].as_f64().unwrap()
+    };
+    let (paper, tether_time) = (time("paper"), time("tether"));
+    assert!(
+        tether_time < paper,
+        "tether {tether_time} s, paper {paper} s"
+    );
+}
+
+#[test]
+fn budgets_shape_phase1() {
+    let segments = |extra: &[&str]| {
+        let mut args = vec!["plan", "scenarios/paper.toml", "--json"];
+        args.extend(extra);
+        let o = tether(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+        v["segments"].as_array().unwrap().len()
+    };
+    let paper = segments(&[]);
+    let reserve = segments(&["--policy", "reserve", "--reserve-per-target", "12"]);
+    assert!(reserve > paper, "reserve {reserve} segments, paper {paper}");
+}
+
+#[test]
+fn the_oracle_never_leaves_the_in_process_engine() {
+    let o = tether(&["run", "scenarios/paper.toml", "--policy", "clairvoyant"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("only the in-process engine"),
+        "{}",
+        stderr(&o)
+    );
+    let o = tether(&[
+        "world",
+        "scenarios/paper.toml",
+        "--mission",
+        "oracle",
+        "--policy",
+        "clairvoyant",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("clairvoyant"), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_policy_input_is_a_usage_error() {
+    let o = tether(&["sim", "scenarios/paper.toml", "--policy", "greedy"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("unknown policy"), "{}", stderr(&o));
+    let o = tether(&["sim", "scenarios/paper.toml", "--policy", "reserve"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("planner.reserve_per_target"),
+        "{}",
+        stderr(&o)
+    );
+    let o = tether(&["sim", "scenarios/paper.toml", "--expected-cost", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    let base =
+        std::fs::read_to_string(tests::workspace_root().join("scenarios/paper.toml")).unwrap();
+    let bad = write(
+        "bad-policy.toml",
+        &format!("{base}\n[planner]\npolicy = \"fast\"\n"),
+    );
+    let o = tether(&["sim", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    let line = base.lines().count() + 3;
+    assert!(
+        e.contains("planner.policy") && e.contains(&format!(":{line}:10:")),
+        "{e}"
+    );
+    let bad = write(
+        "bad-prior.toml",
+        &format!("{base}\n[planner]\nexpected_cost = -3.0\n"),
+    );
+    let o = tether(&["sim", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("planner.expected_cost"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// Counts occurrences of `needle`.
+fn count(hay: &str, needle: &str) -> usize {
+    hay.matches(needle).count()
+}
+
+#[test]
+fn render_draws_the_paper_figure_from_the_log() {
+    let log = out_dir().join("render.jsonl");
+    let o = tether(&[
+        "sim",
+        "scenarios/paper.toml",
+        "--events",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let svg = out_dir().join("render.svg");
+    let o = tether(&["render", log.to_str().unwrap(), "-o", svg.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).starts_with("wrote "));
+    let s = std::fs::read_to_string(&svg).unwrap();
+    assert!(s.starts_with("<svg") && s.trim_end().ends_with("</svg>"));
+    // Ten numbered targets, all processed (full red), two of them abandoned once.
+    for i in 0..10 {
+        assert!(
+            s.contains(&format!("text-anchor=\"middle\">{i}</text>")),
+            "target {i}"
+        );
+    }
+    assert_eq!(
+        count(&s, "fill=\"#d62728\" stroke=\"#7a1010\""),
+        10 + 1,
+        "10 targets + legend"
+    );
+    assert_eq!(
+        count(&s, "stroke-dasharray=\"3 2\"/>"),
+        2 + 1,
+        "2 targets + legend"
+    );
+    // Eight rendezvous (filled rhombi) and the Phase 1 sites (hollow), paths, disks, legend.
+    assert_eq!(count(&s, "fill=\"#1f5fbf\" stroke=\"#1f5fbf\""), 8 + 1);
+    assert_eq!(count(&s, "fill=\"white\" stroke=\"#1f5fbf\""), 5 + 1);
+    assert!(s.contains("stroke=\"#f07f0e\"") && s.contains("stroke=\"#2a9d3a\""));
+    assert!(s.contains("backtrack, t = ") && s.contains("abandon, t = "));
+    assert!(s.contains("marker-end=\"url(#arrow)\""));
+    assert!(s.contains(">Legend</text>") && s.contains(" m</text>"));
+    assert!(s.contains("paper — policy paper — completed at t = 259.1 s"));
+
+    // --svg on sim draws the same picture and leaves no scratch log behind.
+    let svg2 = out_dir().join("sim-flag.svg");
+    let o = tether(&[
+        "sim",
+        "scenarios/paper.toml",
+        "--svg",
+        svg2.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert_eq!(std::fs::read_to_string(&svg2).unwrap(), s);
+    let leftovers: Vec<_> = std::fs::read_dir(out_dir())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("sim-flag.svg."))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn run_draws_its_picture_too() {
+    let svg = out_dir().join("run.svg");
+    let o = tether(&[
+        "run",
+        "scenarios/paper.toml",
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = std::fs::read_to_string(&svg).unwrap();
+    assert!(s.contains("paper — policy paper — completed at t = 259.1 s"));
+}
+
+#[test]
+fn a_hundred_targets_stay_readable_and_small() {
+    let base =
+        std::fs::read_to_string(tests::workspace_root().join("scenarios/paper.toml")).unwrap();
+    let start = base.find("[targets]").unwrap();
+    let end = base[start..].find("[processing]").unwrap() + start;
+    let text = format!(
+        "{}[targets]\nrandom = 100\n\n{}",
+        &base[..start],
+        &base[end..]
+    );
+    let scen = write("hundred.toml", &text);
+    let svg = out_dir().join("hundred.svg");
+    let o = tether(&[
+        "sim",
+        scen.to_str().unwrap(),
+        "--policy",
+        "tether",
+        "--expected-cost",
+        "7",
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = std::fs::read_to_string(&svg).unwrap();
+    assert!(s.contains("text-anchor=\"middle\">99</text>"));
+    assert!(s.len() < 1_000_000, "{} bytes", s.len());
+}
+
+#[test]
+fn render_refuses_what_is_not_a_mission_log() {
+    let svg = out_dir().join("never.svg");
+    for (name, body, says) in [
+        ("empty.jsonl", "", "empty"),
+        ("junk.jsonl", "not json\n", "line 1"),
+        (
+            "nostart.jsonl",
+            "{\"t\":0.0,\"kind\":\"refuel_done\"}\n",
+            "mission_start",
+        ),
+    ] {
+        let p = write(name, body);
+        let o = tether(&["render", p.to_str().unwrap(), "-o", svg.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{name}");
+        assert!(stderr(&o).contains(says), "{name}: {}", stderr(&o));
+    }
+    let o = tether(&[
+        "render",
+        "/nonexistent/log.jsonl",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!svg.exists());
+}
