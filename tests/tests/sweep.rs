@@ -32,6 +32,17 @@ const GRID: [&str; 10] = [
     "0.25",
 ];
 
+/// Everything a whole study writes.
+const FILES: [&str; 7] = [
+    "runs.csv",
+    "summary.csv",
+    "paired.csv",
+    "mission_time_vs_targets.svg",
+    "replans_vs_capacity.svg",
+    "reassignments_vs_ratio.svg",
+    "success_rate_vs_targets.svg",
+];
+
 fn sweep(out: &Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec!["sweep"];
     args.extend(GRID);
@@ -87,15 +98,7 @@ fn a_small_study_writes_every_file_and_compares_the_policies() {
         last.starts_with("120 runs (24 missions x 5 policies)") && last.contains("missions/s"),
         "{last}"
     );
-    for f in [
-        "runs.csv",
-        "summary.csv",
-        "paired.csv",
-        "mission_time_vs_targets.svg",
-        "replans_vs_capacity.svg",
-        "reassignments_vs_ratio.svg",
-        "success_rate_vs_targets.svg",
-    ] {
+    for f in FILES {
         let p = out.join(f);
         let body = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{f}: {e}"));
         if f.ends_with(".csv") {
@@ -163,16 +166,7 @@ fn threads_do_not_change_a_byte_and_shards_merge_into_the_same_files() {
         &two,
         &["--threads", "2", "--policy", "paper,tether,offline"],
     );
-    let files = [
-        "runs.csv",
-        "summary.csv",
-        "paired.csv",
-        "mission_time_vs_targets.svg",
-        "replans_vs_capacity.svg",
-        "reassignments_vs_ratio.svg",
-        "success_rate_vs_targets.svg",
-    ];
-    for f in files {
+    for f in FILES {
         assert_eq!(
             std::fs::read(one.join(f)).unwrap(),
             std::fs::read(two.join(f)).unwrap(),
@@ -207,7 +201,7 @@ fn threads_do_not_change_a_byte_and_shards_merge_into_the_same_files() {
         merged.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    for f in files {
+    for f in FILES {
         assert_eq!(
             std::fs::read(one.join(f)).unwrap(),
             std::fs::read(merged.join(f)).unwrap(),

@@ -48,7 +48,7 @@ pub const PLOTS: [PlotSpec; 4] = [
     PlotSpec {
         file: "reassignments_vs_ratio.svg",
         title: "Target reassignments vs UGV/UAV speed ratio",
-        x_label: "UGV speed / UAV speed (1)",
+        x_label: "UGV speed / UAV speed (dimensionless)",
         y_label: "mean deferred + abandoned targets per mission",
         x: |r| r.ratio,
         y: |r| Some(r.reassignments() as f64),

@@ -6,72 +6,109 @@ use super::grid::RunSpec;
 use planner_core::Policy;
 use world_sim::Summary;
 
-/// One run's parameters and outcome.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Record {
-    /// Place in the study's order.
-    pub run: usize,
-    pub targets: u32,
-    pub capacity: f64,
-    pub ratio: f64,
-    pub cost_scale: f64,
-    pub area: f64,
-    pub dt: f64,
-    pub seed_index: u32,
-    pub seed: u64,
-    pub policy: Policy,
-    pub status: String,
-    pub reason: String,
-    pub processed: u64,
-    pub unserviceable: u64,
-    pub uav_distance: f64,
-    pub ugv_distance: f64,
-    pub mission_time: f64,
-    pub rendezvous: u64,
-    pub site_updates: u64,
-    pub backtracks: u64,
-    pub deferred: u64,
-    pub abandoned: u64,
-    pub min_fuel: f64,
-    pub fuel_depletions: u64,
-    pub ticks: u64,
-    pub rejected_commands: u64,
-    pub faults_injected: u64,
-    /// Frames dropped off the network (always 0 in-process).
-    pub rejected: u64,
+/// A runs.csv cell: how a field is written and read back.
+trait Cell: Sized {
+    fn write(&self) -> String;
+    fn read(s: &str) -> Option<Self>;
 }
 
-/// The columns, in order (docs/sweep.md). `wall_ms` is left out: it is not reproducible.
-pub const COLUMNS: [&str; 28] = [
-    "run",
-    "targets",
-    "capacity",
-    "ratio",
-    "cost_scale",
-    "area",
-    "dt",
-    "seed_index",
-    "seed",
-    "policy",
-    "status",
-    "reason",
-    "processed",
-    "unserviceable",
-    "uav_distance",
-    "ugv_distance",
-    "mission_time",
-    "rendezvous",
-    "site_updates",
-    "backtracks",
-    "deferred",
-    "abandoned",
-    "min_fuel",
-    "fuel_depletions",
-    "ticks",
-    "rejected_commands",
-    "faults_injected",
-    "rejected",
-];
+macro_rules! plain_cell {
+    ($($t:ty),*) => {$(
+        impl Cell for $t {
+            fn write(&self) -> String {
+                self.to_string()
+            }
+            fn read(s: &str) -> Option<Self> {
+                s.parse().ok()
+            }
+        }
+    )*};
+}
+plain_cell!(u32, u64, usize, f64, Policy);
+
+impl Cell for String {
+    fn write(&self) -> String {
+        quote(self)
+    }
+    fn read(s: &str) -> Option<Self> {
+        Some(s.to_string())
+    }
+}
+
+/// The record, its columns (in this order: docs/sweep.md) and its CSV form, from one list.
+macro_rules! record {
+    ($($(#[$doc:meta])* $name:ident: $t:ty,)*) => {
+        /// One run's parameters and outcome.
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct Record {
+            $($(#[$doc])* pub $name: $t,)*
+        }
+
+        /// The columns of runs.csv. `wall_ms` is left out: it is not reproducible.
+        pub const COLUMNS: &[&str] = &[$(stringify!($name)),*];
+
+        impl Record {
+            pub fn to_csv(&self) -> String {
+                [$(self.$name.write()),*].join(",")
+            }
+
+            /// Parses a data line (the error says which column is wrong).
+            pub fn from_csv(line: &str) -> Result<Record, String> {
+                let f = split(line)?;
+                if f.len() != COLUMNS.len() {
+                    return Err(format!(
+                        "{} fields where runs.csv has {}",
+                        f.len(),
+                        COLUMNS.len()
+                    ));
+                }
+                let mut fields = f.iter();
+                Ok(Record {
+                    $($name: {
+                        let v = fields.next().expect("counted");
+                        <$t as Cell>::read(v).ok_or_else(|| {
+                            format!("column {}: cannot read {v:?}", stringify!($name))
+                        })?
+                    },)*
+                })
+            }
+        }
+    };
+}
+
+record! {
+    /// Place in the study's order.
+    run: usize,
+    targets: u32,
+    capacity: f64,
+    ratio: f64,
+    cost_scale: f64,
+    area: f64,
+    dt: f64,
+    seed_index: u32,
+    /// The scenario seed.
+    seed: u64,
+    policy: Policy,
+    status: String,
+    reason: String,
+    processed: u64,
+    unserviceable: u64,
+    uav_distance: f64,
+    ugv_distance: f64,
+    mission_time: f64,
+    rendezvous: u64,
+    site_updates: u64,
+    backtracks: u64,
+    deferred: u64,
+    abandoned: u64,
+    min_fuel: f64,
+    fuel_depletions: u64,
+    ticks: u64,
+    rejected_commands: u64,
+    faults_injected: u64,
+    /// Frames dropped off the network (always 0 in-process).
+    rejected: u64,
+}
 
 impl Record {
     pub fn new(r: &RunSpec, area: f64, dt: f64, s: &Summary) -> Record {
@@ -114,92 +151,6 @@ impl Record {
     /// Target reassignments: deferrals plus abandonments.
     pub fn reassignments(&self) -> u64 {
         self.deferred + self.abandoned
-    }
-
-    pub fn to_csv(&self) -> String {
-        let f = |x: f64| x.to_string();
-        let fields = [
-            self.run.to_string(),
-            self.targets.to_string(),
-            f(self.capacity),
-            f(self.ratio),
-            f(self.cost_scale),
-            f(self.area),
-            f(self.dt),
-            self.seed_index.to_string(),
-            self.seed.to_string(),
-            self.policy.to_string(),
-            self.status.clone(),
-            quote(&self.reason),
-            self.processed.to_string(),
-            self.unserviceable.to_string(),
-            f(self.uav_distance),
-            f(self.ugv_distance),
-            f(self.mission_time),
-            self.rendezvous.to_string(),
-            self.site_updates.to_string(),
-            self.backtracks.to_string(),
-            self.deferred.to_string(),
-            self.abandoned.to_string(),
-            f(self.min_fuel),
-            self.fuel_depletions.to_string(),
-            self.ticks.to_string(),
-            self.rejected_commands.to_string(),
-            self.faults_injected.to_string(),
-            self.rejected.to_string(),
-        ];
-        fields.join(",")
-    }
-
-    /// Parses a data line (the error says which column is wrong).
-    pub fn from_csv(line: &str) -> Result<Record, String> {
-        let f = split(line)?;
-        if f.len() != COLUMNS.len() {
-            return Err(format!(
-                "{} fields where runs.csv has {}",
-                f.len(),
-                COLUMNS.len()
-            ));
-        }
-        let mut i = 0;
-        let mut next = || {
-            i += 1;
-            (COLUMNS[i - 1], f[i - 1].as_str())
-        };
-        fn p<T: std::str::FromStr>((name, v): (&str, &str)) -> Result<T, String> {
-            v.parse()
-                .map_err(|_| format!("column {name}: cannot read {v:?}"))
-        }
-        Ok(Record {
-            run: p(next())?,
-            targets: p(next())?,
-            capacity: p(next())?,
-            ratio: p(next())?,
-            cost_scale: p(next())?,
-            area: p(next())?,
-            dt: p(next())?,
-            seed_index: p(next())?,
-            seed: p(next())?,
-            policy: p(next())?,
-            status: next().1.to_string(),
-            reason: next().1.to_string(),
-            processed: p(next())?,
-            unserviceable: p(next())?,
-            uav_distance: p(next())?,
-            ugv_distance: p(next())?,
-            mission_time: p(next())?,
-            rendezvous: p(next())?,
-            site_updates: p(next())?,
-            backtracks: p(next())?,
-            deferred: p(next())?,
-            abandoned: p(next())?,
-            min_fuel: p(next())?,
-            fuel_depletions: p(next())?,
-            ticks: p(next())?,
-            rejected_commands: p(next())?,
-            faults_injected: p(next())?,
-            rejected: p(next())?,
-        })
     }
 }
 
@@ -252,6 +203,20 @@ pub fn split(line: &str) -> Result<Vec<String>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_record_round_trips_through_its_line() {
+        let line = format!(
+            "{},paper,completed,ok,{}",
+            ["0"; 9].join(","),
+            ["0"; 16].join(",")
+        );
+        let mut r = Record::from_csv(&line).unwrap();
+        r.reason = "say \"why\", twice".into();
+        r.mission_time = 435.90000000000003;
+        assert_eq!(Record::from_csv(&r.to_csv()).unwrap(), r);
+        assert!(Record::from_csv("1,2").is_err());
+    }
 
     #[test]
     fn quoting_round_trips() {
