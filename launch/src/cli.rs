@@ -31,6 +31,8 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Draw a mission's picture (SVG) from its event log.
     Render(RenderArgs),
+    /// Write a self-contained HTML page that replays a mission from its event log.
+    Replay(ReplayArgs),
     /// The fault matrix: fly a scenario under fault profiles within and beyond its radio bound.
     Faults(FaultsArgs),
     /// Check an event log against the rules of the mission it records.
@@ -72,6 +74,9 @@ pub struct SimArgs {
     /// Also draw the mission picture (SVG, as `tether render`) to this file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// Also write the replay page (HTML, as `tether replay`) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub html: Option<PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -113,9 +118,12 @@ pub struct RunArgs {
     pub faults: world_sim::FaultArgs,
     #[command(flatten)]
     pub policy: world_sim::PolicyArgs,
-    /// Also draw the mission picture (SVG, as `tether render`) to this file (needs --events).
+    /// Also draw the mission picture (SVG, as `tether render`) to this file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// Also write the replay page (HTML, as `tether replay`) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub html: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -181,6 +189,16 @@ pub struct SweepArgs {
     /// Also write each mission's scenario file here (fly one with tether sim FILE --policy P).
     #[arg(long, value_name = "DIR", conflicts_with = "merge")]
     pub write_scenarios: Option<PathBuf>,
+}
+
+/// `tether replay` (docs/replay.md).
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// Event log (JSON Lines) of a mission.
+    pub events: PathBuf,
+    /// HTML file to write.
+    #[arg(short, long)]
+    pub out: PathBuf,
 }
 
 /// `tether render` (docs/render.md).

@@ -9,12 +9,14 @@ mod bench_online;
 mod bench_transport;
 pub mod check;
 mod cli;
+mod drawn;
 pub mod engine;
 pub mod events_out;
 mod exit;
 pub mod faults_cmd;
 mod plan_cmd;
 pub mod render;
+pub mod replay;
 mod run_cmd;
 mod sim_cmd;
 pub mod sweep;
@@ -75,6 +77,7 @@ pub fn dispatch(cli: Cli, out: &mut dyn std::io::Write) -> Result<u8, CliError> 
         Command::Check(a) => check::run(&a, out),
         Command::Sweep(a) => sweep::run(&a, out),
         Command::Render(a) => render::run(&a, out),
+        Command::Replay(a) => replay::run(&a, out),
         Command::Faults(a) => faults_cmd::run(&a, out),
         Command::Tsp(a) => tsp_cmd::run(&a, out),
         Command::Bench(b) => bench::run(&b, out),

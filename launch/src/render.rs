@@ -7,12 +7,11 @@
 //! start of a backtracking episode, an abandonment) the UGV's reachable disk: where it can get
 //! to while the UAV's fuel lasts.
 
-use crate::check::parse_log;
 use crate::cli::RenderArgs;
-use crate::exit::{CliError, EXIT_OK, read_input};
+use crate::exit::{CliError, EXIT_OK};
 use crate::trace::Trace;
 use std::fmt::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// px, the map's longer side.
 const MAP_PX: f64 = 760.0;
@@ -34,19 +33,9 @@ pub fn run(args: &RenderArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErr
     Ok(EXIT_OK)
 }
 
-/// Where `--svg` without `--events` keeps the log it draws from (removed afterwards).
-pub fn scratch_log(svg: &Path) -> PathBuf {
-    let mut p = svg.as_os_str().to_owned();
-    p.push(format!(".{}.events.jsonl", std::process::id()));
-    PathBuf::from(p)
-}
-
 /// Reads a log file and writes its picture.
 pub fn render_file(log: &Path, svg: &Path) -> Result<(), CliError> {
-    let text = read_input(log, "event log")?;
-    let lines = parse_log(&text).map_err(|e| CliError::Input(format!("{}: {e}", log.display())))?;
-    let trace =
-        Trace::from_log(&lines).map_err(|e| CliError::Input(format!("{}: {e}", log.display())))?;
+    let trace = crate::trace::load(log)?;
     std::fs::write(svg, render_svg(&trace))
         .map_err(|e| CliError::Input(format!("cannot write {}: {e}", svg.display())))
 }

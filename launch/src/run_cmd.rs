@@ -192,12 +192,12 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     if let Some(s) = args.seed {
         world_cmd.args(["--seed", &s.to_string()]);
     }
-    // --svg draws from the event log: without --events, the log goes to a file of our own.
-    let events = match (&args.events, &args.svg) {
-        (Some(e), _) => Some(e.clone()),
-        (None, Some(svg)) => Some(crate::render::scratch_log(svg)),
-        (None, None) => None,
+    let drawn = crate::drawn::Drawn {
+        events: args.events.as_deref(),
+        svg: args.svg.as_deref(),
+        html: args.html.as_deref(),
     };
+    let events = drawn.log_path();
     if let Some(e) = &events {
         world_cmd.arg("--events").arg(e);
     }
@@ -321,12 +321,8 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         Some(0) | Some(1) => {
             let last = text.lines().last().unwrap_or("").to_string();
             writeln!(out, "{last}")?;
-            if let (Some(svg), Some(log)) = (&args.svg, &events) {
-                let drawn = crate::render::render_file(log, svg);
-                if args.events.is_none() {
-                    let _ = std::fs::remove_file(log);
-                }
-                drawn?;
+            if let Some(log) = &events {
+                drawn.finish(log)?;
             }
             Ok(code.unwrap_or(1) as u8)
         }

@@ -1,7 +1,8 @@
-//! `tether sim SCENARIO [--seed N] [--events FILE.jsonl] [--svg FILE.svg] [--policy P]`: one
-//! mission in-process.
+//! `tether sim SCENARIO [--seed N] [--events FILE.jsonl] [--svg FILE.svg] [--html FILE.html]
+//! [--policy P]`: one mission in-process.
 
 use crate::cli::SimArgs;
+use crate::drawn::Drawn;
 use crate::engine::run_mission;
 use crate::events_out::JsonlSink;
 use crate::exit::{CliError, EXIT_FAILURE, EXIT_OK};
@@ -12,12 +13,12 @@ use world_sim::{MissionStatus, NullSink, Scenario, Summary};
 pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     let scenario = load_with_faults(&args.scenario, args.seed, &args.faults, &args.policy)?;
     let start = Instant::now();
-    // --svg draws from the event log: without --events, the log goes to a file of our own.
-    let events = match (&args.events, &args.svg) {
-        (Some(e), _) => Some(e.clone()),
-        (None, Some(svg)) => Some(crate::render::scratch_log(svg)),
-        (None, None) => None,
+    let drawn = Drawn {
+        events: args.events.as_deref(),
+        svg: args.svg.as_deref(),
+        html: args.html.as_deref(),
     };
+    let events = drawn.log_path();
     let summary = match &events {
         Some(path) => {
             let file = std::fs::File::create(path).map_err(|e| {
@@ -35,12 +36,8 @@ pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
     let v = summary_json(&summary, wall_ms, protocol::codec::RejectCounts::default());
     writeln!(out, "{v}")?;
-    if let (Some(svg), Some(log)) = (&args.svg, &events) {
-        let drawn = crate::render::render_file(log, svg);
-        if args.events.is_none() {
-            let _ = std::fs::remove_file(log);
-        }
-        drawn?;
+    if let Some(log) = &events {
+        drawn.finish(log)?;
     }
     Ok(if summary.status == MissionStatus::Completed {
         EXIT_OK

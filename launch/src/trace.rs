@@ -3,7 +3,17 @@
 //! (and the replay page) read this, never the planner, so any log in the docs/events.md format
 //! can be drawn.
 
+use crate::exit::{CliError, read_input};
 use protocol::{Event, LogLine, UavMode};
+use std::path::Path;
+
+/// Reads an event log file into a [`Trace`]; the error names the file and what is wrong.
+pub fn load(log: &Path) -> Result<Trace, CliError> {
+    let text = read_input(log, "event log")?;
+    let lines = crate::check::parse_log(&text)
+        .map_err(|e| CliError::Input(format!("{}: {e}", log.display())))?;
+    Trace::from_log(&lines).map_err(|e| CliError::Input(format!("{}: {e}", log.display())))
+}
 
 /// One UAV sample.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -199,3 +199,26 @@ pub fn assert_all_completed(outs: &[Output; 3]) {
         stderr(&outs[2])
     );
 }
+
+/// The paper's scenario with 100 random targets instead of its ten, written into `dir`: a
+/// large mission (tens of thousands of ticks under `paper`) for tests of size and speed.
+pub fn hundred_target_scenario(dir: &Path) -> PathBuf {
+    let base = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml"))
+        .expect("scenarios/paper.toml");
+    let start = base.find("[targets]").expect("a [targets] table");
+    let end = base[start..]
+        .find("[processing]")
+        .expect("a [processing] table")
+        + start;
+    let path = dir.join("hundred.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "{}[targets]\nrandom = 100\n\n{}",
+            &base[..start],
+            &base[end..]
+        ),
+    )
+    .expect("a writable test folder");
+    path
+}

@@ -231,31 +231,51 @@ fn render_draws_the_paper_figure_from_the_log() {
 }
 
 #[test]
-fn run_draws_its_picture_too() {
-    let svg = out_dir().join("run.svg");
-    let o = tether(&[
+fn run_flies_a_policy_as_sim_does_and_draws_it() {
+    // The policy reaches the agent processes with the spec: the lockstep log equals sim's.
+    let (run_log, sim_log) = (
+        out_dir().join("run-tether.jsonl"),
+        out_dir().join("sim-tether.jsonl"),
+    );
+    let (svg, html) = (out_dir().join("run.svg"), out_dir().join("run.html"));
+    let flags = ["--policy", "tether", "--expected-cost", "7"];
+    let mut args = vec![
         "run",
         "scenarios/paper.toml",
+        "--events",
+        run_log.to_str().unwrap(),
+    ];
+    args.extend(flags);
+    args.extend([
         "--svg",
         svg.to_str().unwrap(),
+        "--html",
+        html.to_str().unwrap(),
     ]);
+    let o = tether(&args);
     assert!(o.status.success(), "{}", stderr(&o));
+    let mut args = vec![
+        "sim",
+        "scenarios/paper.toml",
+        "--events",
+        sim_log.to_str().unwrap(),
+    ];
+    args.extend(flags);
+    assert!(tether(&args).status.success());
+    assert!(std::fs::read(&run_log).unwrap() == std::fs::read(&sim_log).unwrap());
     let s = std::fs::read_to_string(&svg).unwrap();
-    assert!(s.contains("paper — policy paper — completed at t = 259.1 s"));
+    assert!(
+        s.contains("paper — policy tether — completed at t = 211.2 s"),
+        "{}",
+        &s[..600]
+    );
+    let h = std::fs::read_to_string(&html).unwrap();
+    assert!(h.starts_with("<!DOCTYPE html>") && h.contains("\"policy\":\"tether\""));
 }
 
 #[test]
 fn a_hundred_targets_stay_readable_and_small() {
-    let base =
-        std::fs::read_to_string(tests::workspace_root().join("scenarios/paper.toml")).unwrap();
-    let start = base.find("[targets]").unwrap();
-    let end = base[start..].find("[processing]").unwrap() + start;
-    let text = format!(
-        "{}[targets]\nrandom = 100\n\n{}",
-        &base[..start],
-        &base[end..]
-    );
-    let scen = write("hundred.toml", &text);
+    let scen = tests::hundred_target_scenario(&out_dir());
     let svg = out_dir().join("hundred.svg");
     let o = tether(&[
         "sim",
