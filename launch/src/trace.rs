@@ -36,16 +36,6 @@ pub struct UgvSample {
     pub heading: f64,
 }
 
-/// A refuel site as placed at `t`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SiteMove {
-    pub t: f64,
-    pub segment: u32,
-    pub x: f64,
-    pub y: f64,
-    pub reason: String,
-}
-
 /// A refuel site's move off the plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SiteShift {
@@ -97,7 +87,6 @@ pub struct Trace {
     pub ugv: Vec<UgvSample>,
     /// The sites of the first `plan` event (Phase 1 as flown).
     pub planned: Vec<[f64; 2]>,
-    pub sites: Vec<SiteMove>,
     /// Where sites moved: a backtracking episode from the site in force to where it ended, a
     /// Case 5 move from the site the previous plan had for that segment, a fallback from the
     /// unacknowledged site.
@@ -150,7 +139,6 @@ impl Trace {
             uav: Vec::new(),
             ugv: Vec::new(),
             planned: Vec::new(),
-            sites: Vec::new(),
             moves: Vec::new(),
             refuels: Vec::new(),
             fates: vec![TargetFate::default(); n],
@@ -238,13 +226,6 @@ impl Trace {
                                 });
                             }
                             current = Some(to);
-                            tr.sites.push(SiteMove {
-                                t,
-                                segment: *segment,
-                                x: *x,
-                                y: *y,
-                                reason: reason.clone(),
-                            });
                         }
                         Event::RefuelStart { x, y } => tr.refuels.push((t, *x, *y)),
                         Event::ProcessingDone { target: i, .. } => {
