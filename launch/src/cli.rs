@@ -71,6 +71,13 @@ pub struct SimArgs {
     pub faults: world_sim::FaultArgs,
     #[command(flatten)]
     pub policy: world_sim::PolicyArgs,
+    #[command(flatten)]
+    pub draw: DrawArgs,
+}
+
+/// What `sim` and `run` draw from the mission's log once it has ended (`crate::drawn`).
+#[derive(Debug, Clone, Default, Args)]
+pub struct DrawArgs {
     /// Also draw the mission picture (SVG, as `tether render`) to this file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
@@ -118,12 +125,8 @@ pub struct RunArgs {
     pub faults: world_sim::FaultArgs,
     #[command(flatten)]
     pub policy: world_sim::PolicyArgs,
-    /// Also draw the mission picture (SVG, as `tether render`) to this file.
-    #[arg(long, value_name = "FILE")]
-    pub svg: Option<PathBuf>,
-    /// Also write the replay page (HTML, as `tether replay`) to this file.
-    #[arg(long, value_name = "FILE")]
-    pub html: Option<PathBuf>,
+    #[command(flatten)]
+    pub draw: DrawArgs,
 }
 
 #[derive(Debug, Args)]

@@ -2,17 +2,27 @@
 //! ended: the picture (`render`) and the replay page (`replay`). Without `--events` the log
 //! goes to a scratch file beside the first output, removed afterwards.
 
+use crate::cli::DrawArgs;
 use crate::exit::CliError;
 use std::path::{Path, PathBuf};
 
 /// The outputs a command was asked for.
 pub struct Drawn<'a> {
-    pub events: Option<&'a Path>,
-    pub svg: Option<&'a Path>,
-    pub html: Option<&'a Path>,
+    events: Option<&'a Path>,
+    svg: Option<&'a Path>,
+    html: Option<&'a Path>,
 }
 
-impl Drawn<'_> {
+impl<'a> Drawn<'a> {
+    /// For a command's `--events` and drawing flags.
+    pub fn new(events: Option<&'a Path>, draw: &'a DrawArgs) -> Self {
+        Drawn {
+            events,
+            svg: draw.svg.as_deref(),
+            html: draw.html.as_deref(),
+        }
+    }
+
     /// Where the mission's log must go: the user's `--events`, a scratch file when only
     /// drawings were asked for, or nowhere.
     pub fn log_path(&self) -> Option<PathBuf> {

@@ -192,11 +192,7 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     if let Some(s) = args.seed {
         world_cmd.args(["--seed", &s.to_string()]);
     }
-    let drawn = crate::drawn::Drawn {
-        events: args.events.as_deref(),
-        svg: args.svg.as_deref(),
-        html: args.html.as_deref(),
-    };
+    let drawn = crate::drawn::Drawn::new(args.events.as_deref(), &args.draw);
     let events = drawn.log_path();
     if let Some(e) = &events {
         world_cmd.arg("--events").arg(e);

@@ -13,11 +13,7 @@ use world_sim::{MissionStatus, NullSink, Scenario, Summary};
 pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     let scenario = load_with_faults(&args.scenario, args.seed, &args.faults, &args.policy)?;
     let start = Instant::now();
-    let drawn = Drawn {
-        events: args.events.as_deref(),
-        svg: args.svg.as_deref(),
-        html: args.html.as_deref(),
-    };
+    let drawn = Drawn::new(args.events.as_deref(), &args.draw);
     let events = drawn.log_path();
     let summary = match &events {
         Some(path) => {

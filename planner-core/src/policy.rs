@@ -133,10 +133,18 @@ impl PlannerParams {
             .or(self.expected_cost.map(|c| 2.0 * c))
     }
 
-    /// What a policy may be run with: `reserve` needs its reserve, `clairvoyant` its oracle.
-    pub fn check(&self, oracle: Option<&[f64]>) -> Result<(), PolicyError> {
+    /// What the declaration must hold: `reserve` needs its reserve (or a prior to derive it).
+    pub fn check_declared(&self) -> Result<(), PolicyError> {
         match self.policy {
             Policy::Reserve if self.reserve().is_none() => Err(PolicyError::NoReserve),
+            _ => Ok(()),
+        }
+    }
+
+    /// What a policy may be run with: the declaration, and `clairvoyant` its oracle.
+    pub fn check(&self, oracle: Option<&[f64]>) -> Result<(), PolicyError> {
+        self.check_declared()?;
+        match self.policy {
             Policy::Clairvoyant if oracle.is_none() => Err(PolicyError::NoOracle),
             _ => Ok(()),
         }

@@ -48,10 +48,7 @@ impl PolicyArgs {
         if let Some(policy) = self.policy {
             p.policy = policy;
         }
-        match p.check(Some(&[])) {
-            Ok(()) => Ok(()),
-            Err(e) => Err(e.to_string()),
-        }
+        p.check_declared().map_err(|e| e.to_string())
     }
 
     /// The flags again, for a child process.

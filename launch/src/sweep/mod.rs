@@ -299,7 +299,7 @@ fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
         .map_err(|e| CliError::Input(format!("cannot write {}: {e}", path.display())))
 }
 
-fn write_scenarios(g: &Grid, dir: &PathBuf) -> Result<(), CliError> {
+fn write_scenarios(g: &Grid, dir: &Path) -> Result<(), CliError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| CliError::Input(format!("cannot create {}: {e}", dir.display())))?;
     for cell in g.cells() {
