@@ -42,6 +42,9 @@ pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
         None => Shard::WHOLE,
     };
     let command = canonical_command(&grid);
+    // Before minutes of flying: an output folder that cannot be made is known now.
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| CliError::Input(format!("cannot create {}: {e}", args.out.display())))?;
     if let Some(dir) = &args.write_scenarios {
         write_scenarios(&grid, dir)?;
     }
@@ -77,8 +80,6 @@ pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
     bar.finish_and_clear();
     let records = records.map_err(CliError::Input)?;
     let wall = start.elapsed().as_secs_f64();
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| CliError::Input(format!("cannot create {}: {e}", args.out.display())))?;
     let shard_line = (shard != Shard::WHOLE).then_some(shard);
     write_file(
         &args.out.join("runs.csv"),

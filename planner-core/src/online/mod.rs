@@ -182,8 +182,8 @@ pub struct Decision {
 }
 
 /// The online planner of the paper (the `paper` policy), with the variations of the other
-/// policies (`crate::policy`): `offline` never replans, `tether` re-cuts the remaining tour at
-/// every take-off with the processing costs it expects.
+/// policies (`crate::policy`): `offline` never replans, `tether` re-cuts the remaining tour at a
+/// take-off once the plan ahead is stale, with the processing costs it expects.
 #[derive(Debug, Clone)]
 pub struct OnlinePlanner {
     params: MissionParams,
@@ -249,15 +249,8 @@ impl OnlinePlanner {
     pub fn new(params: MissionParams, phase1: Plan, dt: f64) -> Self {
         let n = params.targets.len();
         let mut tour_pos = vec![usize::MAX; n];
-        for (i, &t) in phase1.order.iter().enumerate() {
-            tour_pos[t] = i;
-        }
         let mut plan_counts = Vec::with_capacity(phase1.segments.len());
-        let mut c = 0;
-        for s in &phase1.segments {
-            c += s.targets.len();
-            plan_counts.push(c);
-        }
+        index_plan(&phase1, &mut tour_pos, &mut plan_counts);
         let ticks = TickModel::new(&params.uav, dt);
         let ugv = UgvReport {
             tick: 0,
@@ -715,15 +708,7 @@ impl OnlinePlanner {
         let Ok(plan) = segment_from(&self.params, start, &order, &budget) else {
             return;
         };
-        for (i, &t) in plan.order.iter().enumerate() {
-            self.tour_pos[t] = i;
-        }
-        self.plan_counts.clear();
-        let mut c = 0;
-        for s in &plan.segments {
-            c += s.targets.len();
-            self.plan_counts.push(c);
-        }
+        index_plan(&plan, &mut self.tour_pos, &mut self.plan_counts);
         self.phase1 = plan;
         self.next_plan = 0;
     }
@@ -839,6 +824,20 @@ impl OnlinePlanner {
             });
         }
         out
+    }
+}
+
+/// Where each of `plan`'s targets sits in its order (`tour_pos`, other entries untouched), and
+/// how many targets its segments 0..=p hold, for each p (`plan_counts`, replaced).
+fn index_plan(plan: &Plan, tour_pos: &mut [usize], plan_counts: &mut Vec<usize>) {
+    for (i, &t) in plan.order.iter().enumerate() {
+        tour_pos[t] = i;
+    }
+    plan_counts.clear();
+    let mut c = 0;
+    for s in &plan.segments {
+        c += s.targets.len();
+        plan_counts.push(c);
     }
 }
 
