@@ -12,9 +12,9 @@ mod record;
 mod scenario;
 mod stats;
 
-pub use grid::{Cell, Fixed, Grid, RunSpec, Shard, mission_seed, parse_axis, parse_policies};
-pub use record::Record;
-pub use scenario::scenario_toml;
+use grid::{Fixed, Grid, RunSpec, Shard, mission_seed, parse_axis, parse_policies};
+use record::Record;
+use scenario::scenario_toml;
 
 use crate::cli::{Cli, Command, SweepArgs};
 use crate::engine::run_mission;
