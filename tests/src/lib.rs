@@ -31,6 +31,51 @@ pub fn shared_dir() -> Option<PathBuf> {
     None
 }
 
+/// The `tether` binary under test. A macro, because Cargo sets `CARGO_BIN_EXE_*` only while it
+/// compiles an integration test: it must expand there, not here.
+#[macro_export]
+macro_rules! bin {
+    () => {
+        env!("CARGO_BIN_EXE_tether-under-test")
+    };
+}
+
+/// Runs the `tether` under test with `args` (a `&[&str]`) from the workspace root.
+#[macro_export]
+macro_rules! tether {
+    ($args:expr) => {
+        $crate::run_cli($crate::bin!(), $args)
+    };
+}
+
+/// The test's own output folder `NAME` under Cargo's target tmp dir, created.
+#[macro_export]
+macro_rules! out_dir {
+    ($name:expr) => {
+        $crate::make_dir(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join($name))
+    };
+}
+
+/// Creates `dir` (and its parents) and returns it.
+pub fn make_dir(dir: PathBuf) -> PathBuf {
+    std::fs::create_dir_all(&dir).expect("a writable test folder");
+    dir
+}
+
+/// The last stdout line (a summary) as JSON.
+pub fn summary(o: &Output) -> serde_json::Value {
+    let text = stdout(o);
+    let last = text.lines().last().expect("a summary line");
+    serde_json::from_str(last).expect("a JSON summary")
+}
+
+/// One multi-process mission at a time within a test binary: on a 2-core machine parallel
+/// missions would steal the real-time ones' ticks and measure the machine, not the code.
+pub fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// Runs the CLI binary `bin` with `args` from the workspace root. Test files pass
 /// `env!("CARGO_BIN_EXE_tether-under-test")`, which Cargo sets only for integration tests.
 pub fn run_cli(bin: &str, args: &[&str]) -> Output {
