@@ -6,8 +6,8 @@
 use crate::bench_online::HUNDRED;
 use crate::cli::{BenchTransportArgs, PongArgs};
 use crate::exit::CliError;
+use protocol::Role;
 use protocol::bus::{Bus, NetOptions};
-use protocol::codec::Role;
 use protocol::shell::{wait_for_peers, wait_matched};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};

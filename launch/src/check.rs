@@ -8,8 +8,9 @@
 use crate::cli::CheckArgs;
 use crate::exit::{CliError, EXIT_FAILURE, EXIT_OK, read_input};
 use nalgebra::Point2;
+use planner_core::AbandonRule;
 use planner_core::{Pose, UgvParams, normalize_angle, ugv_time_to_go};
-use protocol::{Event, LogLine, UavMode};
+use protocol::{Event, LogLine, MissionStatus, UavMode};
 use std::collections::BTreeMap;
 
 /// Slack on float comparisons: m, fuel units, s.
@@ -53,7 +54,8 @@ pub struct Report {
     pub events: usize,
     pub processed: usize,
     pub unserviceable: usize,
-    pub status: String,
+    /// What `mission_end` says.
+    pub status: Option<MissionStatus>,
 }
 
 impl Report {
@@ -84,7 +86,11 @@ impl Report {
             writeln!(
                 out,
                 "check: ok: {} ticks, {} events, mission {}, {} targets processed, {} justly unserviceable",
-                self.ticks, self.events, self.status, self.processed, self.unserviceable
+                self.ticks,
+                self.events,
+                self.status.map_or("unfinished", |s| s.as_str()),
+                self.processed,
+                self.unserviceable
             )
         } else {
             writeln!(
@@ -174,7 +180,7 @@ pub fn check_log(lines: &[LogLine]) -> Report {
     };
     let costs = match lines.last().map(|l| &l.event) {
         Some(Event::MissionEnd { costs, status, .. }) => {
-            r.status = status.clone();
+            r.status = Some(*status);
             costs.clone()
         }
         _ => {
@@ -205,7 +211,7 @@ pub fn check_log(lines: &[LogLine]) -> Report {
             heading: ugv.heading,
         },
         radius: *rendezvous_radius,
-        resume: on_abandon == "resume",
+        resume: *on_abandon == AbandonRule::Resume,
     };
     let mut w = Walk {
         spec,
@@ -520,20 +526,8 @@ impl Walk {
                 }
                 self.refuelled = true;
             }
-            Event::Fault { fault, link, .. } => {
-                let kinds = ["drop", "outage", "delay", "duplicate", "reorder"];
-                let known_link = protocol::faults::Link::ALL
-                    .iter()
-                    .any(|l| l.as_str() == link);
-                if !kinds.contains(&fault.as_str()) || !known_link {
-                    r.flag(
-                        "structure",
-                        format!(
-                            "t={t}: fault {fault:?} on link {link:?} is not a known kind and link"
-                        ),
-                    );
-                }
-            }
+            // Its kind and link are typed: an unknown one does not parse.
+            Event::Fault { .. } => {}
             Event::MissionEnd { .. } => self.ended = true,
         }
     }
@@ -592,16 +586,17 @@ impl Walk {
             }
         }
         let expected = if r.unserviceable > 0 {
-            "partial"
+            MissionStatus::Partial
         } else {
-            "completed"
+            MissionStatus::Completed
         };
-        if r.status != expected {
+        if r.status != Some(expected) {
             r.flag(
                 "status",
                 format!(
-                    "mission_end says {:?}; the log shows a {expected} mission",
-                    r.status
+                    "mission_end says {:?}; the log shows a {} mission",
+                    r.status.map_or("nothing", |s| s.as_str()),
+                    expected.as_str()
                 ),
             );
         }

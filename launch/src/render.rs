@@ -166,7 +166,7 @@ pub fn render_svg(tr: &Trace) -> String {
     );
 
     // Header: what mission, and how it ended.
-    let status = tr.status.as_deref().unwrap_or("unfinished log");
+    let status = tr.status.map_or("unfinished log", |s| s.as_str());
     let count = |kind: &str| tr.events.iter().filter(|l| l.event.kind() == kind).count();
     let backtracks = tr.moments.iter().filter(|m| !m.abandon).count();
     let _ = writeln!(
@@ -242,7 +242,7 @@ pub fn render_svg(tr: &Trace) -> String {
     // Site moves off the plan.
     for m in &tr.moves {
         // A Case 5 move away from a planned return home says only "not home yet": not drawn.
-        if m.reason == "case5" && m.from == tr.depot {
+        if m.reason == planner_core::online::SiteReason::Case5 && m.from == tr.depot {
             continue;
         }
         let (from, to) = (v.px(m.from[0], m.from[1]), v.px(m.to[0], m.to[1]));

@@ -8,7 +8,7 @@ use crate::events_out::JsonlSink;
 use crate::exit::{CliError, EXIT_FAILURE, EXIT_OK};
 use crate::plan_cmd::load_with_faults;
 use std::time::Instant;
-use world_sim::{MissionStatus, NullSink, Scenario, Summary};
+use world_sim::{MissionStatus, NullSink, Scenario, Summary, SummaryLine};
 
 pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     let scenario = load_with_faults(&args.scenario, args.seed, &args.faults, &args.policy)?;
@@ -30,8 +30,7 @@ pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         None => mission(&scenario, &mut NullSink, &args.scenario)?,
     };
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
-    let v = summary_json(&summary, wall_ms, protocol::codec::RejectCounts::default());
-    writeln!(out, "{v}")?;
+    writeln!(out, "{}", SummaryLine::new(summary.clone(), wall_ms))?;
     if let Some(log) = &events {
         drawn.finish(log)?;
     }
@@ -49,5 +48,3 @@ fn mission(
 ) -> Result<Summary, CliError> {
     run_mission(scenario, sink).map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
 }
-
-pub use world_sim::summary_json;

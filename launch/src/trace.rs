@@ -4,7 +4,8 @@
 //! can be drawn.
 
 use crate::exit::{CliError, read_input};
-use protocol::{Event, LogLine, UavMode};
+use planner_core::online::SiteReason;
+use protocol::{Event, LogLine, MissionStatus, UavMode};
 use std::path::Path;
 
 /// Reads an event log file into a [`Trace`]; the error names the file and what is wrong.
@@ -43,8 +44,8 @@ pub struct SiteShift {
     pub t: f64,
     pub from: [f64; 2],
     pub to: [f64; 2],
-    /// `backtrack`, `case5` or `fallback`.
-    pub reason: String,
+    /// `Backtrack`, `Case5` or `Fallback`.
+    pub reason: SiteReason,
 }
 
 /// What became of a target, for marking it.
@@ -97,7 +98,7 @@ pub struct Trace {
     pub moments: Vec<KeyMoment>,
     /// The log's events other than the samples, in order (for lists of what happened).
     pub events: Vec<LogLine>,
-    pub status: Option<String>,
+    pub status: Option<MissionStatus>,
     pub reason: Option<String>,
     /// s, the last line's time.
     pub end: f64,
@@ -191,19 +192,21 @@ impl Trace {
                             reason,
                         } => {
                             let to = [*x, *y];
-                            let from = match reason.as_str() {
-                                "case5" => plan_ends
+                            let from = match reason {
+                                SiteReason::Case5 => plan_ends
                                     .iter()
                                     .find(|(k, _)| k == segment)
                                     .map(|(_, e)| *e),
-                                "backtrack" | "fallback" => current,
+                                SiteReason::Backtrack | SiteReason::Fallback => current,
                                 _ => None,
                             };
-                            if reason == "backtrack" {
+                            if *reason == SiteReason::Backtrack {
                                 // One episode is a run of consecutive ticks: extend it.
                                 let extends = last_backtrack.is_some_and(|b| t - b <= 1.5 * tr.dt);
                                 match tr.moves.last_mut() {
-                                    Some(m) if extends && m.reason == "backtrack" => m.to = to,
+                                    Some(m) if extends && m.reason == SiteReason::Backtrack => {
+                                        m.to = to
+                                    }
                                     _ => {
                                         tr.moment(t, false);
                                         if let Some(from) = from {
@@ -211,7 +214,7 @@ impl Trace {
                                                 t,
                                                 from,
                                                 to,
-                                                reason: reason.clone(),
+                                                reason: *reason,
                                             });
                                         }
                                     }
@@ -222,7 +225,7 @@ impl Trace {
                                     t,
                                     from,
                                     to,
-                                    reason: reason.clone(),
+                                    reason: *reason,
                                 });
                             }
                             current = Some(to);
@@ -247,7 +250,7 @@ impl Trace {
                             target(*i, "processing_start")?;
                         }
                         Event::MissionEnd { status, reason, .. } => {
-                            tr.status = Some(status.clone());
+                            tr.status = Some(*status);
                             tr.reason = Some(reason.clone());
                         }
                         _ => {}

@@ -18,6 +18,7 @@ mod plan;
 pub mod policy;
 mod rng;
 mod segment;
+mod tick_grid;
 pub mod tsp;
 pub mod tsplib;
 mod ugv_time;
@@ -36,6 +37,7 @@ pub use segment::{
     PlanError, SegmentOptions, plan_mission, plan_mission_budgeted, segment_from, segment_tour,
     segment_tour_budgeted,
 };
+pub use tick_grid::ticks_covering;
 pub use ugv_time::{UgvMotion, ugv_motion, ugv_time_to_go};
 pub use validate::{PlanViolation, validate_plan};
 

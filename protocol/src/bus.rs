@@ -10,8 +10,10 @@
 //! - Liveliness: each process declares `alive/<role>`; [`Bus::watch_peers`] reports arrivals
 //!   and losses.
 
-use crate::codec::{self, Header, PROTOCOL_VERSION, Reject, RejectCounts, Role};
+use crate::Role;
+use crate::codec::{self, Header, PROTOCOL_VERSION, Reject, RejectCounts};
 use crate::keys::{BadMissionId, Keys};
+use crate::peers::PeerEvent;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::PathBuf;
@@ -64,13 +66,6 @@ impl BusError {
 
 fn zerr(e: impl std::fmt::Display) -> BusError {
     BusError::Zenoh(e.to_string())
-}
-
-/// A process appearing or disappearing (its liveliness token): its role and instance number.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PeerEvent {
-    Alive(Role, u64),
-    Lost(Role, u64),
 }
 
 /// One process's connection to the mission.

@@ -47,16 +47,6 @@ pub struct AgentArgs {
     pub join_timeout: f64,
 }
 
-/// `eprintln!` in one write: the processes of a mission share one stderr, and the standard
-/// macro's several writes to the unbuffered stream can splice their lines together.
-#[macro_export]
-macro_rules! say {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let _ = std::io::stderr().write_all(format!("{}\n", format_args!($($t)*)).as_bytes());
-    }};
-}
-
 /// Logs on stderr, filtered by RUST_LOG (default: warnings; Zenoh's own chatter only on errors).
 pub fn init_tracing() {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()

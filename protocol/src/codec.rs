@@ -10,30 +10,13 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::Role;
+
 /// Bumped whenever the bytes of any message change meaning.
 pub const PROTOCOL_VERSION: u16 = 2;
 
 /// Largest frame accepted, bytes. A tick's messages are tens of bytes; plans are the largest.
 pub const MAX_FRAME: usize = 1 << 20;
-
-/// Who sent a frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Role {
-    World,
-    Uav,
-    Ugv,
-}
-
-impl Role {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Role::World => "world",
-            Role::Uav => "uav",
-            Role::Ugv => "ugv",
-        }
-    }
-}
 
 /// What precedes every body on the wire.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -2,6 +2,9 @@
 //! (docs/events.md documents every field). The same schema is what `tether check` reads, so it
 //! must stay readable from the log alone: no field refers to state kept elsewhere.
 
+use crate::faults::{FaultKind, Link};
+use planner_core::AbandonRule;
+use planner_core::online::SiteReason;
 use serde::{Deserialize, Serialize};
 
 /// One line of the log.
@@ -23,6 +26,28 @@ pub enum UavMode {
     Processing,
     /// Landed on the UGV (or the depot at the end), burning nothing.
     Landed,
+}
+
+/// How a mission ended (`mission_end`'s `status`, the summary's `status`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissionStatus {
+    /// Every serviceable target processed and both vehicles back at the depot.
+    Completed,
+    /// Back at the depot with targets declared unserviceable.
+    Partial,
+    /// A crash, a timeout, an abort, a lost process.
+    Failed,
+}
+
+impl MissionStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MissionStatus::Completed => "completed",
+            MissionStatus::Partial => "partial",
+            MissionStatus::Failed => "failed",
+        }
+    }
 }
 
 /// A segment as logged in `plan` events.
@@ -67,7 +92,7 @@ pub enum Event {
         uav: UavSpecLog,
         ugv: UgvSpecLog,
         rendezvous_radius: f64,
-        on_abandon: String,
+        on_abandon: AbandonRule,
         /// s, the radio's declared bound (`comms.max_delay`).
         #[serde(default)]
         max_delay: f64,
@@ -115,7 +140,7 @@ pub enum Event {
         segment: u32,
         x: f64,
         y: f64,
-        reason: String,
+        reason: SiteReason,
     },
     TargetDeferred {
         target: usize,
@@ -133,15 +158,15 @@ pub enum Event {
     RefuelDone,
     /// A fault the fault model injected into message `seq` on `link` (docs/faults.md).
     Fault {
-        fault: String,
-        link: String,
+        fault: FaultKind,
+        link: Link,
         seq: u64,
         /// s the message (or its copy) arrives later than it would have.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         delay: Option<f64>,
     },
     MissionEnd {
-        status: String,
+        status: MissionStatus,
         reason: String,
         costs: Vec<f64>,
     },
@@ -154,8 +179,8 @@ fn default_resend() -> f64 {
 impl From<crate::faults::Injected> for Event {
     fn from(i: crate::faults::Injected) -> Self {
         Event::Fault {
-            fault: i.kind.as_str().to_string(),
-            link: i.link.as_str().to_string(),
+            fault: i.kind,
+            link: i.link,
             seq: i.seq,
             delay: i.delay,
         }

@@ -8,7 +8,7 @@
 //! which commands to wait for, so dropped messages never deadlock the lockstep barrier.
 //! No clock and no transport here: ticks in, ticks out (docs/faults.md).
 
-use planner_core::{CommsParams, SplitMix64};
+use planner_core::{CommsParams, SplitMix64, ticks_covering};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -203,7 +203,7 @@ impl FaultProfile {
         if self.is_none() {
             return true;
         }
-        let ticks = |s: f64| ((s - 1e-9) / dt).ceil().max(0.0) as u64;
+        let ticks = |s: f64| ticks_covering(s, dt);
         let resend = ticks(comms.resend_period).max(1);
         let bound = ticks(comms.max_delay);
         let random_on = |l: Link| self.links.contains(&l) && self.has_random();
@@ -347,7 +347,7 @@ pub struct Channel {
 impl Channel {
     /// The channel of `link` under `profile`, drawing from `seed` (the profile's own seed wins).
     pub fn new(profile: &FaultProfile, link: Link, seed: u64, dt: f64) -> Self {
-        let tick_at = |s: f64| ((s / dt) - 1e-9).ceil().max(0.0) as u64;
+        let tick_at = |s: f64| ticks_covering(s, dt);
         Self {
             link,
             seed: profile.seed.unwrap_or(seed),
@@ -386,7 +386,7 @@ impl Channel {
     fn delay_ticks(&self, seq: u64, tick: u64, what: Draw) -> u64 {
         let (lo, hi) = self.delay;
         let s = lo + (hi - lo) * self.unit(seq, tick, what);
-        ((s / self.dt) - 1e-9).ceil().max(0.0) as u64
+        ticks_covering(s, self.dt)
     }
 
     /// The fate of message `seq` (from 1, in sending order) sent at tick `sent`. Must be called

@@ -69,7 +69,7 @@ impl Keys {
         format!("{}/world/end", self.root)
     }
     /// agent -> world: the end received.
-    pub fn ack(&self, role: crate::codec::Role) -> String {
+    pub fn ack(&self, role: crate::Role) -> String {
         format!("{}/{}/ack", self.root, role.as_str())
     }
     /// All liveliness tokens of this mission.
@@ -84,9 +84,31 @@ impl Keys {
     pub fn bench_pong(&self) -> String {
         format!("{}/bench/pong", self.root)
     }
+    /// world -> the agent holding `role`: its observation of each tick.
+    pub fn observation(&self, role: crate::Role) -> String {
+        match role {
+            crate::Role::Ugv => self.ugv_observation(),
+            _ => self.uav_observation(),
+        }
+    }
+    /// The agent holding `role` -> world: its command of each tick.
+    pub fn command(&self, role: crate::Role) -> String {
+        match role {
+            crate::Role::Ugv => self.ugv_command(),
+            _ => self.uav_command(),
+        }
+    }
+    /// The radio messages the agent holding `role` sends the other one: sites from the UAV,
+    /// status from the UGV.
+    pub fn radio(&self, role: crate::Role) -> String {
+        match role {
+            crate::Role::Ugv => self.ugv_status(),
+            _ => self.site(),
+        }
+    }
     /// Liveliness token of one process claiming `role`: the instance number tells two
     /// claimants of the same role apart (docs/protocol.md).
-    pub fn alive(&self, role: crate::codec::Role, instance: u64) -> String {
+    pub fn alive(&self, role: crate::Role, instance: u64) -> String {
         format!("{}/alive/{}/{instance:016x}", self.root, role.as_str())
     }
 }
@@ -94,7 +116,7 @@ impl Keys {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::codec::Role;
+    use crate::Role;
 
     #[test]
     fn keys_live_under_the_mission() {

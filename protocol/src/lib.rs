@@ -1,25 +1,39 @@
-//! protocol: what crosses between tether's processes, and the event-log schema.
+//! protocol: what crosses between tether's processes, the event-log schema, and the agent side
+//! of every tick.
 //!
 //! `messages` are the typed messages of one tick: the world's observations to each agent, the
 //! agents' commands back, and the UAV <-> UGV radio traffic (refuel sites one way, status the
-//! other). `events` is the JSON Lines log schema (docs/events.md). `codec` is the one module that
-//! turns messages into bytes and validates what comes back (bincode 2; docs/protocol.md), `keys`
-//! the one module of key expressions. With the Zenoh issue it gains the typed bus; it is the only
-//! library crate that will know Zenoh.
+//! other); `wire` wraps them with the lockstep barrier's counts. `events` is the JSON Lines log
+//! schema (docs/events.md). `codec` is the one module that turns messages into bytes and
+//! validates what comes back (bincode 2; docs/protocol.md), `keys` the one module of key
+//! expressions. `faults` and `links` are the fault model and its wiring to a mission's links;
+//! `driver` is the agent side of a tick and `peers` who holds each role, both sans-IO.
+//!
+//! With the `net` feature (on by default) it also has the IO half: `bus` (a typed bus over a
+//! Zenoh session), `shell` (what every process shell shares) and `cli` (the role flags). It is
+//! the only library crate that knows Zenoh, and only there.
 
-pub mod bus;
-pub mod cli;
 pub mod codec;
+pub mod driver;
 pub mod events;
 pub mod faults;
 pub mod keys;
 pub mod links;
 pub mod messages;
-pub mod shell;
+pub mod peers;
+mod role;
 pub mod wire;
 
-pub use events::{Event, LogLine, PlanSegment, UavMode};
+#[cfg(feature = "net")]
+pub mod bus;
+#[cfg(feature = "net")]
+pub mod cli;
+#[cfg(feature = "net")]
+pub mod shell;
+
+pub use events::{Event, LogLine, MissionStatus, PlanSegment, UavMode};
 pub use messages::{SiteUpdate, UavCommand, UavObservation, UgvCommand, UgvObservation, UgvStatus};
+pub use role::Role;
 
 /// The public mission specification world-sim gives the agents: never the hidden costs.
 pub use planner_core::MissionParams as MissionSpec;
@@ -38,3 +52,13 @@ pub mod exit {
 
 /// The build's version, stamped into logs and summaries.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// `eprintln!` in one write: the processes of a mission share one stderr, and the standard
+/// macro's several writes to the unbuffered stream can splice their lines together.
+#[macro_export]
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = std::io::stderr().write_all(format!("{}\n", format_args!($($t)*)).as_bytes());
+    }};
+}

@@ -11,7 +11,8 @@ use planner_core::MissionParams;
 use serde::{Deserialize, Serialize};
 
 /// How the world advances time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "net", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
     /// A tick waits for both agents' commands: deterministic, as fast as the network allows.

@@ -246,7 +246,8 @@ fn the_readme_python_snippet_watches_a_live_mission() {
 
 /// Frames that must all be rejected: (what, key suffix, bytes).
 fn bad_frames(mission: &str) -> Vec<(&'static str, String, Vec<u8>)> {
-    use protocol::codec::{Header, PROTOCOL_VERSION, Role, encode};
+    use protocol::Role;
+    use protocol::codec::{Header, PROTOCOL_VERSION, encode};
     let header = |version, mission: &str, sender| Header {
         version,
         mission: mission.to_string(),

@@ -3,6 +3,7 @@
 
 use launch::check::check_log;
 use launch::engine::run_mission;
+use planner_core::online::SiteReason;
 use planner_core::{AbandonRule, MissionParams, Point2, UavParams, UgvParams};
 use protocol::{Event, LogLine};
 use world_sim::{Area, MissionStatus, ProcessingModel, Scenario, SimParams, Summary, VecSink};
@@ -82,7 +83,7 @@ fn mission(targets: &[(f64, f64)], costs: &[f64], ugv_speed: f64, rule: AbandonR
 }
 
 fn is_backtrack(e: &Event) -> bool {
-    matches!(e, Event::SiteUpdate { reason, .. } if reason == "backtrack")
+    matches!(e, Event::SiteUpdate { reason, .. } if *reason == SiteReason::Backtrack)
 }
 
 #[test]
@@ -247,7 +248,7 @@ fn case5_the_next_segment_is_cut_back_when_deferred_targets_overfill_it() {
         .find(r, |e| matches!(e, Event::SiteUpdate { .. }))
         .expect("P_2's site");
     assert!(
-        matches!(&f.log[c].event, Event::SiteUpdate { segment: 2, reason, .. } if reason == "case5"),
+        matches!(&f.log[c].event, Event::SiteUpdate { segment: 2, reason, .. } if *reason == SiteReason::Case5),
         "{:?}",
         f.log[c].event
     );

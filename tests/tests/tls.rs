@@ -122,7 +122,7 @@ async fn intrude(
     let header = protocol::codec::Header {
         version: protocol::codec::PROTOCOL_VERSION,
         mission: mission.to_string(),
-        sender: protocol::codec::Role::Uav,
+        sender: protocol::Role::Uav,
         seq: 1,
         tick: 0,
         sim_time: 0.0,

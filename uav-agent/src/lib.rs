@@ -6,7 +6,11 @@
 //! the UGV. It adds no planning of its own. It re-sends the current site every
 //! `comms.resend_period` until the UGV's status acknowledges it, since a radio may lose it.
 
+mod as_agent;
+#[cfg(feature = "net")]
 pub mod shell;
+
+pub use as_agent::UavCore;
 
 use planner_core::online::{OnlinePlanner, UgvReport};
 use planner_core::policy::phase1_budget;

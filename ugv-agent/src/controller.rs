@@ -58,7 +58,7 @@ mod tests {
             let goal = Point2::new(gx, gy);
             let mut pose = Pose::new(Point2::new(x, y), h);
             let budget = ugv_time_to_go(&ugv, pose, goal);
-            let allowed = ((budget - 1e-9) / dt).ceil().max(0.0) as usize;
+            let allowed = planner_core::ticks_covering(budget, dt) as usize;
             let mut ticks = 0;
             while (pose.position - goal).norm() > 1e-6 {
                 let before = ugv_time_to_go(&ugv, pose, goal);

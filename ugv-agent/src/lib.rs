@@ -2,11 +2,15 @@
 //!
 //! [`UgvAgent`] hears refuel sites from the UAV (latest sequence number wins), drives to the
 //! latest one with [`controller::drive_tick`], holds still while the UAV sits on it, and reports
-//! its pose every tick. It never reads a clock or a socket; the process shell (Zenoh issue) and
-//! the in-process engine feed it.
+//! its pose every tick. It never reads a clock or a socket; the agent driver feeds it, in the process
+//! shell and in the in-process engine alike.
 
+mod as_agent;
 pub mod controller;
+#[cfg(feature = "net")]
 pub mod shell;
+
+pub use as_agent::UgvCore;
 
 use nalgebra::Point2;
 use planner_core::UgvParams;

@@ -25,6 +25,6 @@ impl Clock {
 
     /// Whole ticks covering `seconds` (a duration of 0 takes none).
     pub fn ticks_for(&self, seconds: f64) -> u64 {
-        ((seconds - 1e-9) / self.dt).ceil().max(0.0) as u64
+        planner_core::ticks_covering(seconds, self.dt)
     }
 }

@@ -1,10 +1,10 @@
 //! Judging a mission: when it is over, and with what status and reason. Pure functions of the
 //! world's state, so the rules are in one place and testable on their own.
 
-use crate::stats::MissionStatus;
 use crate::targets::{TargetBook, TargetState};
 use nalgebra::Point2;
 use planner_core::MissionParams;
+use protocol::MissionStatus;
 
 /// How a mission ended.
 #[derive(Debug, Clone, PartialEq)]

@@ -12,12 +12,16 @@
 //! business).
 
 mod clock;
+mod driver;
+#[cfg(feature = "net")]
 pub mod fault_args;
 mod judge;
 mod physics;
+#[cfg(feature = "net")]
 pub mod policy_args;
 mod rng;
 mod scenario;
+#[cfg(feature = "net")]
 pub mod shell;
 mod sink;
 mod stats;
@@ -25,11 +29,15 @@ mod targets;
 mod world;
 
 pub use clock::Clock;
+pub use driver::{WorldDriver, WorldOut};
+#[cfg(feature = "net")]
 pub use fault_args::FaultArgs;
 pub use judge::Verdict;
+#[cfg(feature = "net")]
 pub use policy_args::PolicyArgs;
+pub use protocol::MissionStatus;
 pub use rng::{Stream, stream_rng, unit_f64};
 pub use scenario::{Area, OnAbandon, ProcessingModel, Scenario, ScenarioError, SimParams};
 pub use sink::{EventSink, JsonlSink, NullSink, VecSink};
-pub use stats::{MissionStatus, Summary, summary_json};
+pub use stats::{RejectedBy, Summary, SummaryLine};
 pub use world::World;

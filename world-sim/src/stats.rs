@@ -1,27 +1,9 @@
 //! The mission summary's counters, kept as the world sees events happen.
 
+use protocol::MissionStatus;
+use protocol::codec::RejectCounts;
+use protocol::wire::Mode;
 use serde::Serialize;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum MissionStatus {
-    /// Every serviceable target processed and both vehicles back at the depot.
-    Completed,
-    /// Back at the depot with targets declared unserviceable.
-    Partial,
-    /// A crash, a timeout, an abort.
-    Failed,
-}
-
-impl MissionStatus {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            MissionStatus::Completed => "completed",
-            MissionStatus::Partial => "partial",
-            MissionStatus::Failed => "failed",
-        }
-    }
-}
 
 /// The summary `tether sim` prints (docs/cli.md lists the keys). `wall_ms` and `version` are
 /// added by the caller: the world has no clock.
@@ -108,23 +90,53 @@ impl Counters {
     }
 }
 
-/// The summary object (docs/cli.md lists every key).
-/// `rejected`: frames dropped off the network, by reason (all zero in-process).
-pub fn summary_json(
-    s: &Summary,
-    wall_ms: f64,
-    rejected: protocol::codec::RejectCounts,
-) -> serde_json::Value {
-    let mut v = serde_json::to_value(s).expect("a summary serializes");
-    let map = v.as_object_mut().expect("an object");
-    map.insert(
-        "wall_ms".into(),
-        serde_json::json!((wall_ms * 1000.0).round() / 1000.0),
-    );
-    map.insert("version".into(), serde_json::json!(protocol::VERSION));
-    map.insert(
-        "rejected".into(),
-        serde_json::to_value(rejected).expect("counts serialize"),
-    );
-    v
+/// The summary line every mission command prints last (docs/cli.md lists every key): the
+/// world's summary, then what only the caller knows (the wall clock, the frames rejected off
+/// the network), then what only a process run has.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SummaryLine {
+    #[serde(flatten)]
+    pub summary: Summary,
+    /// ms of wall time, to the microsecond.
+    pub wall_ms: f64,
+    pub version: &'static str,
+    /// Frames dropped off the network, by reason (all zero in-process).
+    pub rejected: RejectCounts,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rejected_by: Option<RejectedBy>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mode: Option<Mode>,
+    /// Sim seconds per wall second.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rtf: Option<f64>,
+}
+
+/// Rejected frames per process (an agent that never acknowledged the end reports none).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RejectedBy {
+    pub world: RejectCounts,
+    pub uav: Option<RejectCounts>,
+    pub ugv: Option<RejectCounts>,
+}
+
+impl SummaryLine {
+    /// The line of an in-process mission: `rejected` all zero, nothing process-specific.
+    pub fn new(summary: Summary, wall_ms: f64) -> Self {
+        Self {
+            summary,
+            wall_ms: (wall_ms * 1000.0).round() / 1000.0,
+            version: protocol::VERSION,
+            rejected: RejectCounts::default(),
+            rejected_by: None,
+            mode: None,
+            rtf: None,
+        }
+    }
+}
+
+impl std::fmt::Display for SummaryLine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = serde_json::to_string(self).map_err(|_| std::fmt::Error)?;
+        f.write_str(&s)
+    }
 }

@@ -15,11 +15,12 @@ use crate::judge;
 use crate::physics::{UavBody, UgvBody};
 use crate::scenario::Scenario;
 use crate::sink::EventSink;
-use crate::stats::{Counters, MissionStatus, Summary};
+use crate::stats::{Counters, Summary};
 use crate::targets::{TargetBook, TargetState};
 use nalgebra::Point2;
 use planner_core::online::{PlannerEvent, UavAction};
 use planner_core::{MissionParams, Pose};
+use protocol::MissionStatus;
 use protocol::events::{UavSpecLog, UgvSpecLog};
 use protocol::faults::{FaultProfile, Injected};
 use protocol::{
@@ -146,7 +147,7 @@ impl World {
                     heading: p.ugv.heading,
                 },
                 rendezvous_radius: p.rendezvous_radius,
-                on_abandon: p.on_abandon.as_str().to_string(),
+                on_abandon: p.on_abandon,
                 max_delay: p.comms.max_delay,
                 resend_period: p.comms.resend_period,
                 faults: (!self.faults.is_none()).then(|| Box::new(self.faults.clone())),
@@ -404,7 +405,7 @@ impl World {
                         segment: *segment,
                         x: site.x,
                         y: site.y,
-                        reason: reason.as_str().to_string(),
+                        reason: *reason,
                     },
                 );
             }
@@ -445,7 +446,7 @@ impl World {
         sink.emit(
             t,
             Event::MissionEnd {
-                status: verdict.status.as_str().to_string(),
+                status: verdict.status,
                 reason: verdict.reason.clone(),
                 costs: self.targets.costs().to_vec(),
             },

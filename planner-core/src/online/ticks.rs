@@ -54,7 +54,7 @@ impl TickModel {
     /// Whole ticks that cover `seconds`.
     #[inline]
     pub fn covering(&self, seconds: f64) -> i64 {
-        ((seconds - 1e-9) / self.dt).ceil().max(0.0) as i64
+        crate::ticks_covering(seconds, self.dt) as i64
     }
 }
 
