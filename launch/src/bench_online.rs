@@ -4,7 +4,7 @@
 use crate::cli::BenchOnlineArgs;
 use crate::engine::Lockstep;
 use crate::exit::CliError;
-use crate::plan_cmd::load_scenario;
+use crate::input::load_scenario;
 use std::time::Instant;
 use world_sim::{NullSink, Scenario};
 

@@ -77,7 +77,29 @@ pub fn run(args: &BenchTransportArgs, out: &mut dyn std::io::Write) -> Result<u8
         let _ = pong.wait();
         s
     };
-    let mut rtts = rtts?;
+    let p50 = report_round_trips(rtts?, &mission, out)?;
+    let run = lockstep_run(&exe, p50, out)?;
+    writeln!(out)?;
+    writeln!(out, "peak RSS (goal <= 30 MB):")?;
+    let stderr = String::from_utf8_lossy(&run.stderr).into_owned() + &pong_err;
+    for line in stderr
+        .lines()
+        .filter_map(|l| l.strip_prefix("peak_rss_kb "))
+    {
+        let mut it = line.split_whitespace();
+        if let (Some(role), Some(kb)) = (it.next(), it.next().and_then(|k| k.parse::<f64>().ok())) {
+            writeln!(out, "  {role:<12} {:.1} MB", kb / 1024.0)?;
+        }
+    }
+    Ok(crate::exit::EXIT_OK)
+}
+
+/// Prints the round trips' percentiles; returns the median (s).
+fn report_round_trips(
+    mut rtts: Vec<f64>,
+    mission: &str,
+    out: &mut dyn std::io::Write,
+) -> Result<f64, CliError> {
     rtts.sort_by(f64::total_cmp);
     let q = |p: f64| rtts[((rtts.len() - 1) as f64 * p) as usize];
     let (p50, p99) = (q(0.5), q(0.99));
@@ -85,7 +107,7 @@ pub fn run(args: &BenchTransportArgs, out: &mut dyn std::io::Write) -> Result<u8
         out,
         "raw Zenoh round trip, two processes on loopback, {} pings of {} B frames:",
         rtts.len(),
-        ping_frame_len(&mission)
+        ping_frame_len(mission)
     )?;
     writeln!(
         out,
@@ -95,14 +117,21 @@ pub fn run(args: &BenchTransportArgs, out: &mut dyn std::io::Write) -> Result<u8
         1.0 / p50
     )?;
     writeln!(out)?;
+    Ok(p50)
+}
 
-    // Lockstep ticks/s of the full three-process run.
+/// Lockstep ticks/s of the full three-process run, against the round-trip bound `p50` (s).
+fn lockstep_run(
+    exe: &std::path::Path,
+    p50: f64,
+    out: &mut dyn std::io::Write,
+) -> Result<std::process::Output, CliError> {
     let dir = std::env::temp_dir().join(format!("tether-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(infra)?;
     let scenario = dir.join("bench-100.toml");
     std::fs::write(&scenario, HUNDRED).map_err(infra)?;
     let start = Instant::now();
-    let run = Command::new(&exe)
+    let run = Command::new(exe)
         .arg("run")
         .arg(&scenario)
         .env("TETHER_REPORT_RSS", "1")
@@ -134,19 +163,7 @@ pub fn run(args: &BenchTransportArgs, out: &mut dyn std::io::Write) -> Result<u8
         "  ratio to the round-trip bound: {:.0} % (goal >= 50 %)",
         100.0 * rate * p50
     )?;
-    writeln!(out)?;
-    writeln!(out, "peak RSS (goal <= 30 MB):")?;
-    let stderr = String::from_utf8_lossy(&run.stderr).into_owned() + &pong_err;
-    for line in stderr
-        .lines()
-        .filter_map(|l| l.strip_prefix("peak_rss_kb "))
-    {
-        let mut it = line.split_whitespace();
-        if let (Some(role), Some(kb)) = (it.next(), it.next().and_then(|k| k.parse::<f64>().ok())) {
-            writeln!(out, "  {role:<12} {:.1} MB", kb / 1024.0)?;
-        }
-    }
-    Ok(crate::exit::EXIT_OK)
+    Ok(run)
 }
 
 async fn ping(opts: &NetOptions, count: u64) -> Result<Vec<f64>, CliError> {

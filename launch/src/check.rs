@@ -7,6 +7,7 @@
 
 use crate::cli::CheckArgs;
 use crate::exit::{CliError, EXIT_FAILURE, EXIT_OK, read_input};
+use crate::trace::parse_log;
 use nalgebra::Point2;
 use planner_core::AbandonRule;
 use planner_core::{Pose, UgvParams, normalize_angle, ugv_time_to_go};
@@ -25,17 +26,6 @@ pub fn run(args: &CheckArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
     Ok(if report.ok() { EXIT_OK } else { EXIT_FAILURE })
 }
 
-/// Parses JSON Lines, naming the line of the first bad one.
-pub fn parse_log(text: &str) -> Result<Vec<LogLine>, String> {
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| {
-            serde_json::from_str(l).map_err(|e| format!("line {}: not a log line: {e}", i + 1))
-        })
-        .collect()
-}
-
 /// Checks a log held in memory as the world emitted it (`VecSink`).
 pub fn check_events(events: Vec<(f64, Event)>) -> Report {
     let lines: Vec<LogLine> = events
@@ -43,6 +33,50 @@ pub fn check_events(events: Vec<(f64, Event)>) -> Report {
         .map(|(t, event)| LogLine { t, event })
         .collect();
     check_log(&lines)
+}
+
+/// The rules of docs/events.md, by the name a violation is reported under.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Rule {
+    /// The log's shape: first and last lines, known targets, nothing after the end.
+    Structure,
+    /// One state line per tick, `dt` apart.
+    Ticks,
+    UavSpeed,
+    FuelBurn,
+    FuelDepletion,
+    Refuel,
+    UgvSpeed,
+    Processing,
+    Unserviceable,
+    /// The paper's invariant, the UAV's side: the site within its fuel along the segment.
+    InvariantUav,
+    /// The paper's invariant, the UGV's side: the site within the UAV's endurance.
+    InvariantUgv,
+    Coverage,
+    Home,
+    Status,
+}
+
+impl Rule {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Rule::Structure => "structure",
+            Rule::Ticks => "ticks",
+            Rule::UavSpeed => "uav_speed",
+            Rule::FuelBurn => "fuel_burn",
+            Rule::FuelDepletion => "fuel_depletion",
+            Rule::Refuel => "refuel",
+            Rule::UgvSpeed => "ugv_speed",
+            Rule::Processing => "processing",
+            Rule::Unserviceable => "unserviceable",
+            Rule::InvariantUav => "invariant_uav",
+            Rule::InvariantUgv => "invariant_ugv",
+            Rule::Coverage => "coverage",
+            Rule::Home => "home",
+            Rule::Status => "status",
+        }
+    }
 }
 
 /// What the checker found.
@@ -63,8 +97,8 @@ impl Report {
         self.violations.is_empty()
     }
 
-    fn flag(&mut self, rule: &'static str, what: String) {
-        let e = self.violations.entry(rule).or_default();
+    fn flag(&mut self, rule: Rule, what: String) {
+        let e = self.violations.entry(rule.as_str()).or_default();
         e.0 += 1;
         if e.1.len() < 5 {
             e.1.push(what);
@@ -119,6 +153,40 @@ struct Spec {
 }
 
 impl Spec {
+    /// The spec `mission_start` records (`None`: the event is another kind).
+    fn from_start(e: &Event) -> Option<Spec> {
+        let Event::MissionStart {
+            dt,
+            depot,
+            targets,
+            uav,
+            ugv,
+            rendezvous_radius,
+            on_abandon,
+            ..
+        } = e
+        else {
+            return None;
+        };
+        Some(Spec {
+            dt: *dt,
+            depot: Point2::new(depot[0], depot[1]),
+            targets: targets.iter().map(|t| Point2::new(t[0], t[1])).collect(),
+            uav_speed: uav.speed,
+            capacity: uav.fuel_capacity,
+            fuel_per_metre: uav.fuel_per_metre,
+            reserve: uav.reserve,
+            refuel_time: uav.refuel_time,
+            ugv: UgvParams {
+                speed: ugv.speed,
+                turn_rate: ugv.turn_rate,
+                heading: ugv.heading,
+            },
+            radius: *rendezvous_radius,
+            resume: *on_abandon == AbandonRule::Resume,
+        })
+    }
+
     fn burn(&self) -> f64 {
         self.uav_speed * self.fuel_per_metre
     }
@@ -161,21 +229,14 @@ pub fn check_log(lines: &[LogLine]) -> Report {
         ..Report::default()
     };
     let Some(first) = lines.first() else {
-        r.flag("structure", "the log is empty".into());
+        r.flag(Rule::Structure, "the log is empty".into());
         return r;
     };
-    let Event::MissionStart {
-        dt,
-        depot,
-        targets,
-        uav,
-        ugv,
-        rendezvous_radius,
-        on_abandon,
-        ..
-    } = &first.event
-    else {
-        r.flag("structure", "the first line is not mission_start".into());
+    let Some(spec) = Spec::from_start(&first.event) else {
+        r.flag(
+            Rule::Structure,
+            "the first line is not mission_start".into(),
+        );
         return r;
     };
     let costs = match lines.last().map(|l| &l.event) {
@@ -184,59 +245,24 @@ pub fn check_log(lines: &[LogLine]) -> Report {
             costs.clone()
         }
         _ => {
-            r.flag("structure", "the last line is not mission_end".into());
+            r.flag(Rule::Structure, "the last line is not mission_end".into());
             return r;
         }
     };
-    let n = targets.len();
+    let n = spec.targets.len();
     if costs.len() != n {
         r.flag(
-            "structure",
+            Rule::Structure,
             format!("mission_end lists {} costs for {n} targets", costs.len()),
         );
         return r;
     }
-    let spec = Spec {
-        dt: *dt,
-        depot: Point2::new(depot[0], depot[1]),
-        targets: targets.iter().map(|t| Point2::new(t[0], t[1])).collect(),
-        uav_speed: uav.speed,
-        capacity: uav.fuel_capacity,
-        fuel_per_metre: uav.fuel_per_metre,
-        reserve: uav.reserve,
-        refuel_time: uav.refuel_time,
-        ugv: UgvParams {
-            speed: ugv.speed,
-            turn_rate: ugv.turn_rate,
-            heading: ugv.heading,
-        },
-        radius: *rendezvous_radius,
-        resume: *on_abandon == AbandonRule::Resume,
-    };
-    let mut w = Walk {
-        spec,
-        uav: None,
-        ugv: None,
-        prev_uav: None,
-        prev_ugv: None,
-        site: None,
-        segment: 0,
-        seg_targets: Vec::new(),
-        attempt_ticks: vec![0; n],
-        total_ticks: vec![0; n],
-        processing: None,
-        done: vec![false; n],
-        unserviceable: vec![false; n],
-        landed_at: Some(0.0),
-        refuelled: true,
-        ended: false,
-    };
-
+    let mut w = Walk::new(spec);
     let mut tick_t: Option<f64> = None;
     for line in &lines[1..] {
         if w.ended {
             r.flag(
-                "structure",
+                Rule::Structure,
                 format!("t={}: a line after mission_end", line.t),
             );
             break;
@@ -259,6 +285,29 @@ pub fn check_log(lines: &[LogLine]) -> Report {
 }
 
 impl Walk {
+    /// At the start: the UAV landed at the depot with a full tank.
+    fn new(spec: Spec) -> Self {
+        let n = spec.targets.len();
+        Walk {
+            spec,
+            uav: None,
+            ugv: None,
+            prev_uav: None,
+            prev_ugv: None,
+            site: None,
+            segment: 0,
+            seg_targets: Vec::new(),
+            attempt_ticks: vec![0; n],
+            total_ticks: vec![0; n],
+            processing: None,
+            done: vec![false; n],
+            unserviceable: vec![false; n],
+            landed_at: Some(0.0),
+            refuelled: true,
+            ended: false,
+        }
+    }
+
     fn at_target(&self, t: usize) -> bool {
         self.uav
             .is_some_and(|u| (u.p - self.spec.targets[t]).norm() <= TOL)
@@ -266,104 +315,21 @@ impl Walk {
 
     fn event(&mut self, line: &LogLine, costs: &[f64], r: &mut Report) {
         let t = line.t;
-        let s = &self.spec;
         match &line.event {
             Event::MissionStart { .. } => {
-                r.flag("structure", format!("t={t}: a second mission_start"))
+                r.flag(Rule::Structure, format!("t={t}: a second mission_start"))
             }
-            Event::Uav { x, y, fuel, mode } => {
+            &Event::Uav { x, y, fuel, mode } => {
                 let now = UavState {
                     t,
-                    p: Point2::new(*x, *y),
-                    fuel: *fuel,
-                    mode: *mode,
+                    p: Point2::new(x, y),
+                    fuel,
+                    mode,
                 };
-                if let Some(prev) = self.uav {
-                    if (t - prev.t - s.dt).abs() > TOL {
-                        r.flag(
-                            "ticks",
-                            format!(
-                                "t={t}: uav state {} s after the previous one, dt is {}",
-                                t - prev.t,
-                                s.dt
-                            ),
-                        );
-                    }
-                    let moved = (now.p - prev.p).norm();
-                    let limit = if prev.mode == UavMode::Landed {
-                        0.0
-                    } else {
-                        s.uav_speed * s.dt
-                    };
-                    if moved > limit + TOL {
-                        r.flag(
-                            "uav_speed",
-                            format!("t={t}: moved {moved:.6} m in a tick, limit {limit:.6} m"),
-                        );
-                    }
-                    if prev.mode == UavMode::Processing && moved > TOL {
-                        r.flag("uav_speed", format!("t={t}: moved while processing"));
-                    }
-                    let expected = if prev.mode == UavMode::Landed {
-                        if self.refuelled && (now.fuel - s.capacity).abs() <= TOL {
-                            s.capacity
-                        } else {
-                            prev.fuel
-                        }
-                    } else {
-                        prev.fuel - s.burn() * s.dt
-                    };
-                    if (now.fuel - expected).abs() > TOL * s.capacity.max(1.0) {
-                        r.flag(
-                            "fuel_burn",
-                            format!(
-                                "t={t}: fuel {} after {}, expected {expected}",
-                                now.fuel, prev.fuel
-                            ),
-                        );
-                    }
-                    if prev.mode == UavMode::Processing {
-                        if let Some(tg) = self.processing {
-                            self.attempt_ticks[tg] += 1;
-                            self.total_ticks[tg] += 1;
-                        }
-                    }
-                }
-                if now.fuel < -TOL || (now.mode != UavMode::Landed && now.fuel <= 0.0) {
-                    r.flag(
-                        "fuel_depletion",
-                        format!("t={t}: fuel {} while {:?}", now.fuel, now.mode),
-                    );
-                }
-                if self.landed_at.is_some() && now.mode != UavMode::Landed {
-                    // Take-off: only with a full tank.
-                    if !self.refuelled {
-                        r.flag("refuel", format!("t={t}: took off before refuel_done"));
-                    }
-                    self.landed_at = None;
-                }
-                self.prev_uav = self.uav;
-                self.uav = Some(now);
+                self.uav_state(now, r)
             }
-            Event::Ugv { x, y, heading } => {
-                let now = Pose::new(Point2::new(*x, *y), *heading);
-                if let (Some(prev), Some(u)) = (self.ugv, self.prev_uav) {
-                    let moved = (now.position - prev.position).norm();
-                    let turned = normalize_angle(now.heading - prev.heading).abs();
-                    let still = u.mode == UavMode::Landed;
-                    let (dl, tl) = if still {
-                        (0.0, 0.0)
-                    } else {
-                        (s.ugv.speed * s.dt, s.ugv.turn_rate * s.dt)
-                    };
-                    if moved > dl + TOL || turned > tl + TOL {
-                        r.flag("ugv_speed", format!(
-                            "t={t}: UGV moved {moved:.6} m and turned {turned:.6} rad in a tick (limits {dl:.6} m, {tl:.6} rad)"
-                        ));
-                    }
-                }
-                self.prev_ugv = self.ugv;
-                self.ugv = Some(now);
+            &Event::Ugv { x, y, heading } => {
+                self.ugv_state(t, Pose::new(Point2::new(x, y), heading), r)
             }
             Event::Plan { segments } => {
                 if let Some(first) = segments.first() {
@@ -385,151 +351,271 @@ impl Walk {
                     self.seg_targets.retain(|x| x != target);
                 }
             }
-            Event::ProcessingStart { target } => {
-                if *target >= costs.len() {
-                    r.flag("structure", format!("t={t}: unknown target {target}"));
-                    return;
-                }
-                if !self.at_target(*target) {
-                    r.flag(
-                        "processing",
-                        format!("t={t}: processing_start of {target} away from it"),
-                    );
-                }
-                if self.uav.is_none_or(|u| u.mode != UavMode::Processing) {
-                    r.flag(
-                        "processing",
-                        format!("t={t}: processing_start of {target} while not processing"),
-                    );
-                }
-                self.processing = Some(*target);
-                self.attempt_ticks[*target] = 0;
-            }
-            Event::ProcessingAbandoned { target } => {
-                if self.processing != Some(*target) {
-                    r.flag(
-                        "processing",
-                        format!("t={t}: abandoned {target}, which was not being processed"),
-                    );
-                }
-                if !s.resume && *target < costs.len() {
-                    self.total_ticks[*target] = 0;
-                }
-                self.processing = None;
-            }
-            Event::ProcessingDone { target, cost } => {
-                let tg = *target;
-                if tg >= costs.len() {
-                    r.flag("structure", format!("t={t}: unknown target {tg}"));
-                    return;
-                }
-                // The tick that finished it is counted here (its uav line comes next).
-                let ticks = if s.resume {
-                    self.total_ticks[tg] + 1
-                } else {
-                    self.attempt_ticks[tg] + 1
-                };
-                let need = (((costs[tg] / (s.burn() * s.dt)) - 1e-9).ceil() as u64).max(1);
-                if ticks != need {
-                    r.flag("processing", format!(
-                        "t={t}: target {tg} done after {ticks} tick(s) of processing, its cost {} needs {need}", costs[tg]
-                    ));
-                }
-                if (cost - costs[tg]).abs() > TOL {
-                    r.flag(
-                        "processing",
-                        format!(
-                            "t={t}: target {tg} reports cost {cost}, mission_end says {}",
-                            costs[tg]
-                        ),
-                    );
-                }
-                if !self.at_target(tg) {
-                    r.flag(
-                        "processing",
-                        format!("t={t}: target {tg} done away from it"),
-                    );
-                }
-                if self.processing != Some(tg) {
-                    r.flag(
-                        "processing",
-                        format!("t={t}: target {tg} done but not being processed"),
-                    );
-                }
-                if self.done[tg] {
-                    r.flag("processing", format!("t={t}: target {tg} done twice"));
-                }
-                self.done[tg] = true;
-                self.processing = None;
-                self.seg_targets.retain(|&x| x != tg);
-            }
-            Event::TargetUnserviceable { target, .. } => {
-                let tg = *target;
-                if tg >= costs.len() {
-                    r.flag("structure", format!("t={t}: unknown target {tg}"));
-                    return;
-                }
-                // What one tank gives a target on the tick grid: the usable fuel less under one
-                // tick of burn (the tick that would reach the reserve is never flown).
-                let tank = s.capacity - s.reserve - s.burn() * s.dt;
-                if s.resume || costs[tg] <= tank - TOL {
-                    r.flag("unserviceable", format!(
-                        "t={t}: target {tg} given up although its cost {} fits what a tank gives ({tank:.4}){}",
-                        costs[tg],
-                        if s.resume { " and on_abandon is resume" } else { "" }
-                    ));
-                }
-                self.unserviceable[tg] = true;
-            }
-            Event::RefuelStart { x, y } => {
-                let (Some(u), Some(g)) = (self.uav, self.ugv) else {
-                    return;
-                };
-                if u.mode != UavMode::Landed {
-                    r.flag(
-                        "refuel",
-                        format!("t={t}: refuel_start while the UAV is not landed"),
-                    );
-                }
-                let gap = (u.p - g.position).norm();
-                if gap > s.radius + TOL {
-                    r.flag(
-                        "refuel",
-                        format!("t={t}: landed {gap:.4} m from the UGV, radius {}", s.radius),
-                    );
-                }
-                if (Point2::new(*x, *y) - u.p).norm() > TOL {
-                    r.flag(
-                        "refuel",
-                        format!(
-                            "t={t}: refuel_start names ({x}, {y}), the UAV is at ({}, {})",
-                            u.p.x, u.p.y
-                        ),
-                    );
-                }
-                self.landed_at = Some(t);
-                self.refuelled = false;
-            }
-            Event::RefuelDone => {
-                match self.landed_at {
-                    Some(l)
-                        if t + TOL >= l + s.refuel_time && t <= l + s.refuel_time + s.dt + TOL => {}
-                    Some(l) => r.flag(
-                        "refuel",
-                        format!(
-                            "t={t}: refuel took {} s, refuel_time is {}",
-                            t - l,
-                            s.refuel_time
-                        ),
-                    ),
-                    None => r.flag("refuel", format!("t={t}: refuel_done while not landed")),
-                }
-                self.refuelled = true;
-            }
+            Event::ProcessingStart { .. }
+            | Event::ProcessingAbandoned { .. }
+            | Event::ProcessingDone { .. }
+            | Event::TargetUnserviceable { .. } => self.processing_event(t, &line.event, costs, r),
+            Event::RefuelStart { x, y } => self.refuel_start(t, Point2::new(*x, *y), r),
+            Event::RefuelDone => self.refuel_done(t, r),
             // Its kind and link are typed: an unknown one does not parse.
             Event::Fault { .. } => {}
             Event::MissionEnd { .. } => self.ended = true,
         }
+    }
+
+    /// A UAV state line: speed, fuel burn, depletion, take-off only when refuelled.
+    fn uav_state(&mut self, now: UavState, r: &mut Report) {
+        let t = now.t;
+        if let Some(prev) = self.uav {
+            self.uav_tick(prev, now, r);
+        }
+        if now.fuel < -TOL || (now.mode != UavMode::Landed && now.fuel <= 0.0) {
+            r.flag(
+                Rule::FuelDepletion,
+                format!("t={t}: fuel {} while {:?}", now.fuel, now.mode),
+            );
+        }
+        if self.landed_at.is_some() && now.mode != UavMode::Landed {
+            // Take-off: only with a full tank.
+            if !self.refuelled {
+                r.flag(Rule::Refuel, format!("t={t}: took off before refuel_done"));
+            }
+            self.landed_at = None;
+        }
+        self.prev_uav = self.uav;
+        self.uav = Some(now);
+    }
+
+    /// The rules between two consecutive UAV state lines.
+    fn uav_tick(&mut self, prev: UavState, now: UavState, r: &mut Report) {
+        let s = &self.spec;
+        let t = now.t;
+        if (t - prev.t - s.dt).abs() > TOL {
+            r.flag(
+                Rule::Ticks,
+                format!(
+                    "t={t}: uav state {} s after the previous one, dt is {}",
+                    t - prev.t,
+                    s.dt
+                ),
+            );
+        }
+        let moved = (now.p - prev.p).norm();
+        let limit = if prev.mode == UavMode::Landed {
+            0.0
+        } else {
+            s.uav_speed * s.dt
+        };
+        if moved > limit + TOL {
+            r.flag(
+                Rule::UavSpeed,
+                format!("t={t}: moved {moved:.6} m in a tick, limit {limit:.6} m"),
+            );
+        }
+        if prev.mode == UavMode::Processing && moved > TOL {
+            r.flag(Rule::UavSpeed, format!("t={t}: moved while processing"));
+        }
+        let expected = if prev.mode == UavMode::Landed {
+            if self.refuelled && (now.fuel - s.capacity).abs() <= TOL {
+                s.capacity
+            } else {
+                prev.fuel
+            }
+        } else {
+            prev.fuel - s.burn() * s.dt
+        };
+        if (now.fuel - expected).abs() > TOL * s.capacity.max(1.0) {
+            r.flag(
+                Rule::FuelBurn,
+                format!(
+                    "t={t}: fuel {} after {}, expected {expected}",
+                    now.fuel, prev.fuel
+                ),
+            );
+        }
+        if prev.mode == UavMode::Processing
+            && let Some(tg) = self.processing
+        {
+            self.attempt_ticks[tg] += 1;
+            self.total_ticks[tg] += 1;
+        }
+    }
+
+    /// A UGV state line: within its limits unless the UAV sits on it (then still).
+    fn ugv_state(&mut self, t: f64, now: Pose, r: &mut Report) {
+        let s = &self.spec;
+        if let (Some(prev), Some(u)) = (self.ugv, self.prev_uav) {
+            let moved = (now.position - prev.position).norm();
+            let turned = normalize_angle(now.heading - prev.heading).abs();
+            let still = u.mode == UavMode::Landed;
+            let (dl, tl) = if still {
+                (0.0, 0.0)
+            } else {
+                (s.ugv.speed * s.dt, s.ugv.turn_rate * s.dt)
+            };
+            if moved > dl + TOL || turned > tl + TOL {
+                r.flag(Rule::UgvSpeed, format!(
+                    "t={t}: UGV moved {moved:.6} m and turned {turned:.6} rad in a tick (limits {dl:.6} m, {tl:.6} rad)"
+                ));
+            }
+        }
+        self.prev_ugv = self.ugv;
+        self.ugv = Some(now);
+    }
+
+    /// processing_start, _abandoned, _done and target_unserviceable.
+    fn processing_event(&mut self, t: f64, e: &Event, costs: &[f64], r: &mut Report) {
+        let (Event::ProcessingStart { target }
+        | Event::ProcessingAbandoned { target }
+        | Event::ProcessingDone { target, .. }
+        | Event::TargetUnserviceable { target, .. }) = *e
+        else {
+            return;
+        };
+        if target >= costs.len() {
+            r.flag(Rule::Structure, format!("t={t}: unknown target {target}"));
+            return;
+        }
+        match *e {
+            Event::ProcessingStart { .. } => self.processing_start(t, target, r),
+            Event::ProcessingAbandoned { .. } => {
+                if self.processing != Some(target) {
+                    r.flag(
+                        Rule::Processing,
+                        format!("t={t}: abandoned {target}, which was not being processed"),
+                    );
+                }
+                if !self.spec.resume {
+                    self.total_ticks[target] = 0;
+                }
+                self.processing = None;
+            }
+            Event::ProcessingDone { cost, .. } => self.processing_done(t, target, cost, costs, r),
+            _ => self.unserviceable(t, target, costs, r),
+        }
+    }
+
+    fn processing_start(&mut self, t: f64, target: usize, r: &mut Report) {
+        if !self.at_target(target) {
+            r.flag(
+                Rule::Processing,
+                format!("t={t}: processing_start of {target} away from it"),
+            );
+        }
+        if self.uav.is_none_or(|u| u.mode != UavMode::Processing) {
+            r.flag(
+                Rule::Processing,
+                format!("t={t}: processing_start of {target} while not processing"),
+            );
+        }
+        self.processing = Some(target);
+        self.attempt_ticks[target] = 0;
+    }
+
+    fn processing_done(&mut self, t: f64, tg: usize, cost: f64, costs: &[f64], r: &mut Report) {
+        let s = &self.spec;
+        // The tick that finished it is counted here (its uav line comes next).
+        let ticks = if s.resume {
+            self.total_ticks[tg] + 1
+        } else {
+            self.attempt_ticks[tg] + 1
+        };
+        let need = (((costs[tg] / (s.burn() * s.dt)) - 1e-9).ceil() as u64).max(1);
+        if ticks != need {
+            r.flag(Rule::Processing, format!(
+                "t={t}: target {tg} done after {ticks} tick(s) of processing, its cost {} needs {need}", costs[tg]
+            ));
+        }
+        if (cost - costs[tg]).abs() > TOL {
+            r.flag(
+                Rule::Processing,
+                format!(
+                    "t={t}: target {tg} reports cost {cost}, mission_end says {}",
+                    costs[tg]
+                ),
+            );
+        }
+        if !self.at_target(tg) {
+            r.flag(
+                Rule::Processing,
+                format!("t={t}: target {tg} done away from it"),
+            );
+        }
+        if self.processing != Some(tg) {
+            r.flag(
+                Rule::Processing,
+                format!("t={t}: target {tg} done but not being processed"),
+            );
+        }
+        if self.done[tg] {
+            r.flag(Rule::Processing, format!("t={t}: target {tg} done twice"));
+        }
+        self.done[tg] = true;
+        self.processing = None;
+        self.seg_targets.retain(|&x| x != tg);
+    }
+
+    fn unserviceable(&mut self, t: f64, tg: usize, costs: &[f64], r: &mut Report) {
+        let s = &self.spec;
+        // What one tank gives a target on the tick grid: the usable fuel less under one
+        // tick of burn (the tick that would reach the reserve is never flown).
+        let tank = s.capacity - s.reserve - s.burn() * s.dt;
+        if s.resume || costs[tg] <= tank - TOL {
+            r.flag(Rule::Unserviceable, format!(
+                "t={t}: target {tg} given up although its cost {} fits what a tank gives ({tank:.4}){}",
+                costs[tg],
+                if s.resume { " and on_abandon is resume" } else { "" }
+            ));
+        }
+        self.unserviceable[tg] = true;
+    }
+
+    fn refuel_start(&mut self, t: f64, at: Point2<f64>, r: &mut Report) {
+        let s = &self.spec;
+        let (Some(u), Some(g)) = (self.uav, self.ugv) else {
+            return;
+        };
+        if u.mode != UavMode::Landed {
+            r.flag(
+                Rule::Refuel,
+                format!("t={t}: refuel_start while the UAV is not landed"),
+            );
+        }
+        let gap = (u.p - g.position).norm();
+        if gap > s.radius + TOL {
+            r.flag(
+                Rule::Refuel,
+                format!("t={t}: landed {gap:.4} m from the UGV, radius {}", s.radius),
+            );
+        }
+        if (at - u.p).norm() > TOL {
+            r.flag(
+                Rule::Refuel,
+                format!(
+                    "t={t}: refuel_start names ({}, {}), the UAV is at ({}, {})",
+                    at.x, at.y, u.p.x, u.p.y
+                ),
+            );
+        }
+        self.landed_at = Some(t);
+        self.refuelled = false;
+    }
+
+    fn refuel_done(&mut self, t: f64, r: &mut Report) {
+        let s = &self.spec;
+        match self.landed_at {
+            Some(l) if t + TOL >= l + s.refuel_time && t <= l + s.refuel_time + s.dt + TOL => {}
+            Some(l) => r.flag(
+                Rule::Refuel,
+                format!(
+                    "t={t}: refuel took {} s, refuel_time is {}",
+                    t - l,
+                    s.refuel_time
+                ),
+            ),
+            None => r.flag(Rule::Refuel, format!("t={t}: refuel_done while not landed")),
+        }
+        self.refuelled = true;
     }
 
     /// The paper's invariant for the tick at `t`: the current site is reachable by the UAV
@@ -551,12 +637,12 @@ impl Walk {
         path += (site - at).norm();
         let reach = (u.fuel - s.reserve) / s.fuel_per_metre;
         if path > reach + TOL {
-            r.flag("invariant_uav", format!("t={t}: the site is {path:.4} m away along the segment, the fuel reaches {reach:.4} m"));
+            r.flag(Rule::InvariantUav, format!("t={t}: the site is {path:.4} m away along the segment, the fuel reaches {reach:.4} m"));
         }
         let endurance = (u.fuel - s.reserve) / s.burn();
         let ugv_time = ugv_time_to_go(&s.ugv, g, site);
         if ugv_time > endurance + TOL && (g.position - site).norm() > s.radius {
-            r.flag("invariant_ugv", format!("t={t}: the UGV needs {ugv_time:.4} s to the site, the UAV's endurance is {endurance:.4} s"));
+            r.flag(Rule::InvariantUgv, format!("t={t}: the UGV needs {ugv_time:.4} s to the site, the UAV's endurance is {endurance:.4} s"));
         }
     }
 
@@ -567,7 +653,7 @@ impl Walk {
         for t in 0..costs.len() {
             if !self.done[t] && !self.unserviceable[t] {
                 r.flag(
-                    "coverage",
+                    Rule::Coverage,
                     format!("target {t} was neither processed nor declared unserviceable"),
                 );
             }
@@ -576,13 +662,13 @@ impl Walk {
             if (u.p - s.depot).norm() > s.radius + TOL
                 || (g.position - s.depot).norm() > s.radius + TOL
             {
-                r.flag("home", format!(
+                r.flag(Rule::Home, format!(
                     "the mission ends with the UAV at ({:.2}, {:.2}) and the UGV at ({:.2}, {:.2}), not at the depot",
                     u.p.x, u.p.y, g.position.x, g.position.y
                 ));
             }
             if u.mode != UavMode::Landed {
-                r.flag("home", "the UAV is not landed at the end".into());
+                r.flag(Rule::Home, "the UAV is not landed at the end".into());
             }
         }
         let expected = if r.unserviceable > 0 {
@@ -592,7 +678,7 @@ impl Walk {
         };
         if r.status != Some(expected) {
             r.flag(
-                "status",
+                Rule::Status,
                 format!(
                     "mission_end says {:?}; the log shows a {} mission",
                     r.status.map_or("nothing", |s| s.as_str()),

@@ -10,7 +10,7 @@ use crate::check::check_events;
 use crate::cli::FaultsArgs;
 use crate::engine::Lockstep;
 use crate::exit::{CliError, EXIT_FAILURE, EXIT_OK};
-use crate::plan_cmd::load_with_faults;
+use crate::input::load_with_faults;
 use protocol::faults::{FaultProfile, Link, Outage};
 use std::time::Instant;
 use world_sim::{MissionStatus, Scenario, VecSink};

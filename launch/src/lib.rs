@@ -14,6 +14,7 @@ pub mod engine;
 pub mod events_out;
 mod exit;
 pub mod faults_cmd;
+mod input;
 mod plan_cmd;
 pub mod render;
 pub mod replay;

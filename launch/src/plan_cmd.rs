@@ -1,33 +1,11 @@
 //! `tether plan SCENARIO [--json]`: Phase 1 for a scenario, as a table or one JSON object.
 
 use crate::cli::PlanArgs;
-use crate::exit::{CliError, EXIT_OK, read_input};
+use crate::exit::{CliError, EXIT_OK};
+use crate::input::load_scenario;
 use planner_core::policy::phase1_budget;
 use planner_core::{Plan, SegmentOptions, plan_mission_budgeted};
-use std::path::Path;
 use world_sim::Scenario;
-
-/// Reads and validates a scenario file, `seed` replacing the file's; errors carry file, line
-/// and field.
-pub fn load_scenario(path: &Path, seed: Option<u64>) -> Result<Scenario, CliError> {
-    let text = read_input(path, "scenario")?;
-    Scenario::from_toml_str_seeded(&text, &path.display().to_string(), seed)
-        .map_err(|e| CliError::Input(e.to_string()))
-}
-
-/// As [`load_scenario`], with the fault and policy flags applied (a bad flag is an input
-/// error).
-pub fn load_with_faults(
-    path: &Path,
-    seed: Option<u64>,
-    faults: &world_sim::FaultArgs,
-    policy: &world_sim::PolicyArgs,
-) -> Result<Scenario, CliError> {
-    let mut s = load_scenario(path, seed)?;
-    faults.apply(&mut s).map_err(CliError::Input)?;
-    policy.apply(&mut s).map_err(CliError::Input)?;
-    Ok(s)
-}
 
 pub fn run(args: &PlanArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     let mut scenario = load_scenario(&args.scenario, args.seed)?;

@@ -139,15 +139,37 @@ fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// The picture as SVG text.
+/// The picture as SVG text, layer by layer (later layers draw on top).
 pub fn render_svg(tr: &Trace) -> String {
     let v = View::new(tr.extent());
     let n = tr.targets.len().max(1) as f64;
     let r_target = (110.0 / n.sqrt()).clamp(6.5, 12.0);
     let r_site = r_target * 0.8;
+    let mut s = String::new();
+    frame(&mut s, &v);
+    header(&mut s, tr);
+    // Everything on the map stays inside its frame.
+    let _ = writeln!(
+        s,
+        "<clipPath id=\"map\"><rect x=\"0\" y=\"{HEADER_PX:.1}\" width=\"{:.1}\" height=\"{:.1}\"/></clipPath><g clip-path=\"url(#map)\">",
+        v.width, v.height
+    );
+    reach_disks(&mut s, tr, &v);
+    paths(&mut s, tr, &v);
+    sites(&mut s, tr, &v, r_site);
+    depot(&mut s, tr, &v);
+    targets(&mut s, tr, &v, r_target);
+    s.push_str("</g>\n");
+    scale_bar(&mut s, &v);
+    legend(&mut s, v.width + 16.0, HEADER_PX + 8.0, r_site);
+    s.push_str("</svg>\n");
+    s
+}
+
+/// The document, the arrowhead, the background and the map's frame.
+fn frame(s: &mut String, v: &View) {
     let width = v.width + LEGEND_PX;
     let height = (HEADER_PX + v.height).max(HEADER_PX + 520.0);
-    let mut s = String::new();
     let _ = writeln!(
         s,
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" viewBox=\"0 0 {width:.0} {height:.0}\" font-family=\"Helvetica, Arial, sans-serif\">"
@@ -164,8 +186,10 @@ pub fn render_svg(tr: &Trace) -> String {
         v.width - 1.0,
         v.height - 0.5
     );
+}
 
-    // Header: what mission, and how it ended.
+/// Header: what mission, and how it ended.
+fn header(s: &mut String, tr: &Trace) {
     let status = tr.status.map_or("unfinished log", |s| s.as_str());
     let count = |kind: &str| tr.events.iter().filter(|l| l.event.kind() == kind).count();
     let backtracks = tr.moments.iter().filter(|m| !m.abandon).count();
@@ -187,15 +211,10 @@ pub fn render_svg(tr: &Trace) -> String {
         count("processing_abandoned"),
         count("target_unserviceable"),
     );
+}
 
-    // Everything on the map stays inside its frame.
-    let _ = writeln!(
-        s,
-        "<clipPath id=\"map\"><rect x=\"0\" y=\"{HEADER_PX:.1}\" width=\"{:.1}\" height=\"{:.1}\"/></clipPath><g clip-path=\"url(#map)\">",
-        v.width, v.height
-    );
-
-    // The UGV's reachable disks at the key moments.
+/// The UGV's reachable disks at the key moments.
+fn reach_disks(s: &mut String, tr: &Trace, v: &View) {
     let k = tr.moments.len();
     let chosen: Vec<usize> = if k <= MAX_DISKS {
         (0..k).collect()
@@ -231,15 +250,19 @@ pub fn render_svg(tr: &Trace) -> String {
             );
         }
     }
+}
 
-    // Paths, thinned to what a pixel can show.
+/// Both vehicles' paths, thinned to what a pixel can show.
+fn paths(s: &mut String, tr: &Trace, v: &View) {
     let ugv = thin(tr.ugv.iter().map(|p| v.px(p.x, p.y)), 0.7);
     let uav = thin(tr.uav.iter().map(|p| v.px(p.x, p.y)), 0.7);
     let w = if tr.targets.len() > 40 { 1.1 } else { 1.6 };
     let _ = writeln!(s, "{}", polyline(&ugv, GREEN, "7 4", w));
     let _ = writeln!(s, "{}", polyline(&uav, ORANGE, "5 3", w));
+}
 
-    // Site moves off the plan.
+/// Site moves off the plan, the planned sites and the rendezvous.
+fn sites(s: &mut String, tr: &Trace, v: &View, r_site: f64) {
     for m in &tr.moves {
         // A Case 5 move away from a planned return home says only "not home yet": not drawn.
         if m.reason == planner_core::online::SiteReason::Case5 && m.from == tr.depot {
@@ -260,8 +283,10 @@ pub fn render_svg(tr: &Trace) -> String {
     for &(_, x, y) in &tr.refuels {
         let _ = writeln!(s, "{}", rhombus(v.px(x, y), r_site * 0.75, BLUE, BLUE));
     }
+}
 
-    // Depot.
+/// The depot.
+fn depot(s: &mut String, tr: &Trace, v: &View) {
     let d = v.px(tr.depot[0], tr.depot[1]);
     let _ = writeln!(
         s,
@@ -273,8 +298,10 @@ pub fn render_svg(tr: &Trace) -> String {
         d.0 + 9.0,
         d.1 - 8.0
     );
+}
 
-    // Targets, marked by what became of them.
+/// Targets, marked by what became of them.
+fn targets(s: &mut String, tr: &Trace, v: &View, r_target: f64) {
     for (i, t) in tr.targets.iter().enumerate() {
         let c = v.px(t[0], t[1]);
         let f = tr.fates[i];
@@ -331,10 +358,10 @@ pub fn render_svg(tr: &Trace) -> String {
             r_target * if i >= 10 { 0.95 } else { 1.1 }
         );
     }
+}
 
-    s.push_str("</g>\n");
-
-    // Scale bar, bottom left of the map.
+/// Scale bar, bottom left of the map.
+fn scale_bar(s: &mut String, v: &View) {
     let span = v.width / v.scale;
     let len = nice_length(span);
     let (bx, by) = (16.0, HEADER_PX + v.height - 18.0);
@@ -350,10 +377,6 @@ pub fn render_svg(tr: &Trace) -> String {
         by - 6.0,
         len
     );
-
-    legend(&mut s, v.width + 16.0, HEADER_PX + 8.0, r_site);
-    s.push_str("</svg>\n");
-    s
 }
 
 fn legend(s: &mut String, x: f64, y: f64, r_site: f64) {

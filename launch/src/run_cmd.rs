@@ -10,8 +10,10 @@
 
 use crate::cli::RunArgs;
 use crate::exit::{CliError, EXIT_USAGE};
+use protocol::Role;
 use std::io::{BufRead, Read, Write};
 use std::net::TcpListener;
+use std::path::PathBuf;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -29,7 +31,6 @@ fn endpoint(port: u16) -> String {
 }
 
 struct Proc {
-    name: &'static str,
     child: Child,
     status: Option<ExitStatus>,
 }
@@ -66,21 +67,18 @@ fn describe(s: ExitStatus) -> String {
     }
 }
 
-/// The three processes, in `procs` order.
-const NAMES: [&str; 3] = ["world-sim", "uav-agent", "ugv-agent"];
-
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Act {
     Kill,
     Restart,
 }
 
-/// A scripted process fault: at `at` sim seconds, `act` on process `who` (index in `NAMES`).
+/// A scripted process fault: at `at` sim seconds, `act` on the process holding `who`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Scripted {
     at: f64,
     act: Act,
-    who: usize,
+    who: Role,
 }
 
 fn parse_script(args: &RunArgs) -> Result<Vec<Scripted>, CliError> {
@@ -92,18 +90,16 @@ fn parse_script(args: &RunArgs) -> Result<Vec<Scripted>, CliError> {
         for item in list {
             let bad = |why: &str| CliError::Input(format!("{flag} {item}: {why}"));
             let (role, t) = item.split_once('@').ok_or_else(|| bad("expected ROLE@T"))?;
-            let who = match role {
-                "world" | "world-sim" => 0,
-                "uav" | "uav-agent" => 1,
-                "ugv" | "ugv-agent" => 2,
-                _ => return Err(bad("ROLE must be world, uav or ugv")),
-            };
+            let who = Role::ALL
+                .into_iter()
+                .find(|r| role == r.as_str() || role == r.process_name())
+                .ok_or_else(|| bad("ROLE must be world, uav or ugv"))?;
             let at: f64 = t
                 .parse()
                 .ok()
                 .filter(|x: &f64| x.is_finite() && *x >= 0.0)
                 .ok_or_else(|| bad("T must be a number of sim seconds >= 0"))?;
-            if act == Act::Restart && who != 2 {
+            if act == Act::Restart && who != Role::Ugv {
                 return Err(bad(
                     "only the ugv-agent can be restarted (the world holds the mission's truth and the UAV its plan)",
                 ));
@@ -138,18 +134,81 @@ fn forward_world_stderr(
     })
 }
 
-pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
-    // Validate what the user gave here, so a bad scenario is a usage error, not a dead child.
-    let scenario =
-        crate::plan_cmd::load_with_faults(&args.scenario, args.seed, &args.faults, &args.policy)?;
-    world_sim::policy_args::refuse_oracle(&scenario).map_err(CliError::Input)?;
-    if !(args.rtf.is_finite() && args.rtf > 0.0) {
-        return Err(CliError::Input(format!(
-            "--rtf must be a positive number, got {}",
-            args.rtf
-        )));
+/// How to start each role's process: this binary, on loopback, in one mission.
+struct Launcher<'a> {
+    args: &'a RunArgs,
+    exe: PathBuf,
+    mission: String,
+    /// The world's and the UAV's ports (the UGV connects to both; nobody connects to it).
+    world_port: u16,
+    uav_port: u16,
+    events: Option<PathBuf>,
+}
+
+impl Launcher<'_> {
+    /// The mission flags of a process listening on `listen` and connecting to `connect`.
+    fn net(&self, listen: u16, connect: &[u16]) -> Vec<String> {
+        let mut v = vec![
+            "--mission".to_string(),
+            self.mission.clone(),
+            "--mode".into(),
+            self.args.mode.as_str().into(),
+            "--listen".into(),
+            endpoint(listen),
+        ];
+        for &c in connect {
+            v.push("--connect".into());
+            v.push(endpoint(c));
+        }
+        v
     }
-    let script = parse_script(args)?;
+
+    /// Starts the process of `role`. A restarted UGV may listen anywhere: a fresh port avoids
+    /// racing the dead one's.
+    fn spawn(&self, role: Role) -> Result<Proc, CliError> {
+        let a = self.args;
+        let mut cmd = Command::new(&self.exe);
+        match role {
+            Role::World => {
+                cmd.arg("world")
+                    .arg(&a.scenario)
+                    .args(self.net(self.world_port, &[]))
+                    .args(["--rtf", &a.rtf.to_string()])
+                    .args(a.faults.to_args())
+                    .args(a.policy.to_args());
+                if let Some(s) = a.seed {
+                    cmd.args(["--seed", &s.to_string()]);
+                }
+                if let Some(e) = &self.events {
+                    cmd.arg("--events").arg(e);
+                }
+                cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
+            }
+            Role::Uav => {
+                cmd.args(["agent", "uav"])
+                    .args(self.net(self.uav_port, &[self.world_port]));
+                cmd.stdout(Stdio::null());
+            }
+            Role::Ugv => {
+                cmd.args(["agent", "ugv"])
+                    .args(self.net(free_port()?, &[self.world_port, self.uav_port]));
+                cmd.stdout(Stdio::null());
+            }
+        }
+        let name = role.process_name();
+        let child = cmd
+            .stdin(Stdio::null())
+            .spawn()
+            .map_err(|e| CliError::Input(format!("cannot start the {name} process: {e}")))?;
+        Ok(Proc {
+            child,
+            status: None,
+        })
+    }
+}
+
+/// The mission id: the user's, or one unique to this run.
+fn mission_id(args: &RunArgs) -> Result<String, CliError> {
     let mission = match &args.mission {
         Some(m) => m.clone(),
         None => format!(
@@ -162,187 +221,220 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         ),
     };
     protocol::keys::Keys::new(&mission).map_err(|e| CliError::Input(e.to_string()))?;
-    let exe = std::env::current_exe()
-        .map_err(|e| CliError::Input(format!("cannot find the tether binary: {e}")))?;
-    let (pw, pa, pg) = (free_port()?, free_port()?, free_port()?);
-    let mode = args.mode.as_str();
-    let net = |listen: u16, connect: &[u16]| {
-        let mut v = vec![
-            "--mission".to_string(),
-            mission.clone(),
-            "--mode".into(),
-            mode.into(),
-            "--listen".into(),
-            endpoint(listen),
-        ];
-        for &c in connect {
-            v.push("--connect".into());
-            v.push(endpoint(c));
-        }
-        v
-    };
-    let mut world_cmd = Command::new(&exe);
-    world_cmd
-        .arg("world")
-        .arg(&args.scenario)
-        .args(net(pw, &[]))
-        .args(["--rtf", &args.rtf.to_string()])
-        .args(args.faults.to_args())
-        .args(args.policy.to_args());
-    if let Some(s) = args.seed {
-        world_cmd.args(["--seed", &s.to_string()]);
+    Ok(mission)
+}
+
+pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
+    // Validate what the user gave here, so a bad scenario is a usage error, not a dead child.
+    let scenario =
+        crate::input::load_with_faults(&args.scenario, args.seed, &args.faults, &args.policy)?;
+    world_sim::policy_args::refuse_oracle(&scenario).map_err(CliError::Input)?;
+    if !(args.rtf.is_finite() && args.rtf > 0.0) {
+        return Err(CliError::Input(format!(
+            "--rtf must be a positive number, got {}",
+            args.rtf
+        )));
     }
+    let script = parse_script(args)?;
     let drawn = crate::drawn::Drawn::new(args.events.as_deref(), &args.draw);
-    let events = drawn.log_path();
-    if let Some(e) = &events {
-        world_cmd.arg("--events").arg(e);
-    }
-    let spawn = |name: &'static str, cmd: &mut Command, world: bool| -> Result<Proc, CliError> {
-        cmd.stdin(Stdio::null())
-            .stdout(if world { Stdio::piped() } else { Stdio::null() });
-        if world {
-            cmd.stderr(Stdio::piped());
-        }
-        let child = cmd
-            .spawn()
-            .map_err(|e| CliError::Input(format!("cannot start the {name} process: {e}")))?;
-        Ok(Proc {
-            name,
-            child,
-            status: None,
-        })
+    let launcher = Launcher {
+        args,
+        exe: std::env::current_exe()
+            .map_err(|e| CliError::Input(format!("cannot find the tether binary: {e}")))?,
+        mission: mission_id(args)?,
+        world_port: free_port()?,
+        uav_port: free_port()?,
+        events: drawn.log_path(),
     };
-    // The UGV connects to both others and nobody connects to it, so a restarted one may listen
-    // anywhere: a fresh port avoids racing the dead one's.
-    let ugv_cmd = |listen: u16| {
-        let mut c = Command::new(&exe);
-        c.args(["agent", "ugv"]).args(net(listen, &[pw, pa]));
-        c
+    let mut procs = Procs::start(&launcher)?;
+    let watched = procs.watch(&launcher, &script);
+    let world_status = match watched {
+        Ok(Watched::WorldEnded(s)) => s,
+        Ok(Watched::AgentDied(role)) => return Ok(procs.agent_died(role)),
+        Err(e) => {
+            procs.kill_all();
+            return Err(e);
+        }
     };
-    let mut procs = vec![spawn(NAMES[0], &mut world_cmd, true)?];
-    let mut uav_cmd = Command::new(&exe);
-    uav_cmd.args(["agent", "uav"]).args(net(pa, &[pw]));
-    procs.push(spawn(NAMES[1], &mut uav_cmd, false)?);
-    procs.push(spawn(NAMES[2], &mut ugv_cmd(pg), false)?);
-
-    let mut world_out = procs[0].child.stdout.take().expect("piped");
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = world_out.read_to_string(&mut s);
-        s
-    });
-    let started = Arc::new(Mutex::new(None));
-    let err_reader = forward_world_stderr(
-        procs[0].child.stderr.take().expect("piped"),
-        started.clone(),
-    );
-
-    // Watch: the world's end ends the run; any other death first fails it, unless scripted.
-    let mut next = 0;
-    let mut scripted_dead = [false; 3];
-    let world_status = loop {
-        if let Some(s) = procs[0].poll() {
-            break s;
-        }
-        let clock = *started.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(t0) = clock {
-            let sim = t0.elapsed().as_secs_f64() * args.rtf;
-            while let Some(&a) = script.get(next).filter(|a| a.at <= sim) {
-                next += 1;
-                procs[a.who].kill();
-                scripted_dead[a.who] = true;
-                let what = match a.act {
-                    Act::Kill => format!("killed the {} process", NAMES[a.who]),
-                    Act::Restart => {
-                        match free_port().and_then(|p| spawn(NAMES[2], &mut ugv_cmd(p), false)) {
-                            Ok(p) => procs[2] = p,
-                            Err(e) => {
-                                for p in procs.iter_mut() {
-                                    p.kill();
-                                }
-                                return Err(e);
-                            }
-                        }
-                        scripted_dead[2] = false;
-                        "started a new ugv-agent".into()
-                    }
-                };
-                protocol::say!("tether: {what} at t = {sim:.2} s sim (scripted)");
-            }
-        }
-        // An agent that ends with a mission code (0 or 1) has heard the end and acknowledged
-        // it; only another code or a signal is a death.
-        let died = |p: &mut Proc| {
-            p.poll()
-                .is_some_and(|s| !matches!(s.code(), Some(0) | Some(1)))
-        };
-        if let Some(i) = (1..procs.len()).find(|&i| !scripted_dead[i] && died(&mut procs[i])) {
-            let status = procs[i].status.expect("polled");
-            let name = procs[i].name;
-            for p in procs.iter_mut() {
-                p.kill();
-            }
-            let _ = reader.join();
-            let _ = err_reader.join();
-            protocol::say!(
-                "tether: the {name} process died ({}); stopped the others",
-                describe(status)
-            );
-            return Ok(protocol::exit::INFRA);
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    // The agents exit on their own once they have acknowledged the end (or lost the world).
-    let ended = Instant::now();
-    let mut took = [None; 3];
-    let grace = ended + Duration::from_secs(5);
-    loop {
-        for (i, p) in procs.iter_mut().enumerate().skip(1) {
-            if took[i].is_none() && p.poll().is_some() {
-                took[i] = Some(ended.elapsed());
-            }
-        }
-        if procs[1..].iter_mut().all(|p| p.poll().is_some()) || Instant::now() >= grace {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    for p in procs.iter_mut() {
-        p.kill();
-    }
-    let text = reader.join().unwrap_or_default();
-    let _ = err_reader.join();
-    let code = world_status.code();
-    match code {
-        Some(0) | Some(1) => {
-            let last = text.lines().last().unwrap_or("").to_string();
-            writeln!(out, "{last}")?;
-            if let Some(log) = &events {
+    let took = procs.wait_agents();
+    let text = procs.stop();
+    match world_status.code() {
+        Some(code @ (0 | 1)) => {
+            writeln!(out, "{}", text.lines().last().unwrap_or(""))?;
+            if let Some(log) = &launcher.events {
                 drawn.finish(log)?;
             }
-            Ok(code.unwrap_or(1) as u8)
+            Ok(code as u8)
         }
         Some(2) => Ok(EXIT_USAGE),
         _ => {
-            let agents: Vec<String> = (1..3)
-                .filter(|&i| !scripted_dead[i])
-                .map(|i| match (took[i], procs[i].status) {
+            procs.world_failed(world_status, &took);
+            Ok(protocol::exit::INFRA)
+        }
+    }
+}
+
+/// How watching the mission ended.
+enum Watched {
+    WorldEnded(ExitStatus),
+    AgentDied(Role),
+}
+
+/// The three processes, indexed by role, and what reads the world's output.
+struct Procs {
+    by_role: [Proc; 3],
+    scripted_dead: [bool; 3],
+    stdout: Option<std::thread::JoinHandle<String>>,
+    stderr: Option<std::thread::JoinHandle<()>>,
+    /// When the world's mission clock started (real time), from its stderr.
+    started: Arc<Mutex<Option<Instant>>>,
+}
+
+impl Procs {
+    fn start(l: &Launcher) -> Result<Self, CliError> {
+        let mut world = l.spawn(Role::World)?;
+        let uav = l.spawn(Role::Uav)?;
+        let ugv = l.spawn(Role::Ugv)?;
+        let mut world_out = world.child.stdout.take().expect("piped");
+        let stdout = std::thread::spawn(move || {
+            let mut s = String::new();
+            let _ = world_out.read_to_string(&mut s);
+            s
+        });
+        let started = Arc::new(Mutex::new(None));
+        let stderr =
+            forward_world_stderr(world.child.stderr.take().expect("piped"), started.clone());
+        Ok(Self {
+            by_role: [world, uav, ugv],
+            scripted_dead: [false; 3],
+            stdout: Some(stdout),
+            stderr: Some(stderr),
+            started,
+        })
+    }
+
+    fn get(&mut self, r: Role) -> &mut Proc {
+        &mut self.by_role[r.index()]
+    }
+
+    /// Until the world ends, or an agent dies unscripted; plays the script meanwhile.
+    fn watch(&mut self, l: &Launcher, script: &[Scripted]) -> Result<Watched, CliError> {
+        let mut next = 0;
+        loop {
+            if let Some(s) = self.get(Role::World).poll() {
+                return Ok(Watched::WorldEnded(s));
+            }
+            let clock = *self.started.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some(t0) = clock {
+                let sim = t0.elapsed().as_secs_f64() * l.args.rtf;
+                while let Some(&a) = script.get(next).filter(|a| a.at <= sim) {
+                    next += 1;
+                    self.play(l, a, sim)?;
+                }
+            }
+            // An agent that ends with a mission code (0 or 1) has heard the end and
+            // acknowledged it; only another code or a signal is a death.
+            for r in [Role::Uav, Role::Ugv] {
+                let died = self
+                    .get(r)
+                    .poll()
+                    .is_some_and(|s| !matches!(s.code(), Some(0) | Some(1)));
+                if died && !self.scripted_dead[r.index()] {
+                    return Ok(Watched::AgentDied(r));
+                }
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// One scripted fault, at `sim` seconds.
+    fn play(&mut self, l: &Launcher, a: Scripted, sim: f64) -> Result<(), CliError> {
+        self.get(a.who).kill();
+        self.scripted_dead[a.who.index()] = true;
+        let what = match a.act {
+            Act::Kill => format!("killed the {} process", a.who.process_name()),
+            Act::Restart => {
+                *self.get(a.who) = l.spawn(a.who)?;
+                self.scripted_dead[a.who.index()] = false;
+                format!("started a new {}", a.who.process_name())
+            }
+        };
+        protocol::say!("tether: {what} at t = {sim:.2} s sim (scripted)");
+        Ok(())
+    }
+
+    /// An agent died before the world ended: stop everything; exit 3 naming it.
+    fn agent_died(&mut self, r: Role) -> u8 {
+        let status = self.get(r).status.expect("polled");
+        self.stop();
+        protocol::say!(
+            "tether: the {} process died ({}); stopped the others",
+            r.process_name(),
+            describe(status)
+        );
+        protocol::exit::INFRA
+    }
+
+    /// The agents exit on their own once they have acknowledged the end (or lost the world):
+    /// how long each took, waiting at most 5 s.
+    fn wait_agents(&mut self) -> [Option<Duration>; 3] {
+        let ended = Instant::now();
+        let mut took = [None; 3];
+        let grace = ended + Duration::from_secs(5);
+        loop {
+            for r in [Role::Uav, Role::Ugv] {
+                if took[r.index()].is_none() && self.get(r).poll().is_some() {
+                    took[r.index()] = Some(ended.elapsed());
+                }
+            }
+            let all = [Role::Uav, Role::Ugv]
+                .iter()
+                .all(|&r| self.get(r).poll().is_some());
+            if all || Instant::now() >= grace {
+                return took;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    fn kill_all(&mut self) {
+        for p in self.by_role.iter_mut() {
+            p.kill();
+        }
+    }
+
+    /// Kills what is left and collects the world's stdout.
+    fn stop(&mut self) -> String {
+        self.kill_all();
+        let text = self.stdout.take().and_then(|h| h.join().ok());
+        if let Some(h) = self.stderr.take() {
+            let _ = h.join();
+        }
+        text.unwrap_or_default()
+    }
+
+    /// The world ended without a mission code: say how, and how the agents ended.
+    fn world_failed(&mut self, world: ExitStatus, took: &[Option<Duration>; 3]) {
+        let agents: Vec<String> = [Role::Uav, Role::Ugv]
+            .into_iter()
+            .filter(|r| !self.scripted_dead[r.index()])
+            .map(
+                |r| match (took[r.index()], self.by_role[r.index()].status) {
                     (Some(d), Some(s)) if s.code().is_some() => format!(
                         "{} ended with {} {:.2} s later",
-                        NAMES[i],
+                        r.process_name(),
                         describe(s),
                         d.as_secs_f64()
                     ),
-                    _ => format!("{} did not end by itself and was killed", NAMES[i]),
-                })
-                .collect();
-            let how = if scripted_dead[0] {
-                "was killed (scripted)".to_string()
-            } else {
-                format!("ended with {}", describe(world_status))
-            };
-            protocol::say!("tether: the world-sim process {how}; {}", agents.join("; "));
-            Ok(protocol::exit::INFRA)
-        }
+                    _ => format!("{} did not end by itself and was killed", r.process_name()),
+                },
+            )
+            .collect();
+        let how = if self.scripted_dead[Role::World.index()] {
+            "was killed (scripted)".to_string()
+        } else {
+            format!("ended with {}", describe(world))
+        };
+        protocol::say!("tether: the world-sim process {how}; {}", agents.join("; "));
     }
 }

@@ -6,7 +6,7 @@ use crate::drawn::Drawn;
 use crate::engine::run_mission;
 use crate::events_out::JsonlSink;
 use crate::exit::{CliError, EXIT_FAILURE, EXIT_OK};
-use crate::plan_cmd::load_with_faults;
+use crate::input::load_with_faults;
 use std::time::Instant;
 use world_sim::{MissionStatus, NullSink, Scenario, Summary, SummaryLine};
 

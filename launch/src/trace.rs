@@ -11,9 +11,19 @@ use std::path::Path;
 /// Reads an event log file into a [`Trace`]; the error names the file and what is wrong.
 pub fn load(log: &Path) -> Result<Trace, CliError> {
     let text = read_input(log, "event log")?;
-    let lines = crate::check::parse_log(&text)
-        .map_err(|e| CliError::Input(format!("{}: {e}", log.display())))?;
+    let lines = parse_log(&text).map_err(|e| CliError::Input(format!("{}: {e}", log.display())))?;
     Trace::from_log(&lines).map_err(|e| CliError::Input(format!("{}: {e}", log.display())))
+}
+
+/// Parses JSON Lines, naming the line of the first bad one.
+pub fn parse_log(text: &str) -> Result<Vec<LogLine>, String> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l).map_err(|e| format!("line {}: not a log line: {e}", i + 1))
+        })
+        .collect()
 }
 
 /// One UAV sample.
@@ -104,62 +114,23 @@ pub struct Trace {
     pub end: f64,
 }
 
+/// What reading a log needs besides the trace itself: the latest plan's site per segment, the
+/// site in force, and the last backtracking update (episodes are runs of consecutive ticks).
+#[derive(Default)]
+struct Reading {
+    plan_ends: Vec<(u32, [f64; 2])>,
+    current: Option<[f64; 2]>,
+    last_backtrack: Option<f64>,
+}
+
 impl Trace {
     /// Reads a parsed log; the error says what is missing or out of place.
     pub fn from_log(lines: &[LogLine]) -> Result<Trace, String> {
         let Some(first) = lines.first() else {
             return Err("the log is empty".into());
         };
-        let Event::MissionStart {
-            scenario,
-            dt,
-            depot,
-            targets,
-            uav,
-            ugv,
-            rendezvous_radius,
-            policy,
-            ..
-        } = &first.event
-        else {
-            return Err("the first line is not mission_start".into());
-        };
-        let n = targets.len();
-        let mut tr = Trace {
-            scenario: scenario.clone(),
-            policy: policy.to_string(),
-            dt: *dt,
-            depot: *depot,
-            targets: targets.clone(),
-            uav_speed: uav.speed,
-            ugv_speed: ugv.speed,
-            fuel_capacity: uav.fuel_capacity,
-            fuel_per_metre: uav.fuel_per_metre,
-            reserve: uav.reserve,
-            rendezvous_radius: *rendezvous_radius,
-            uav: Vec::new(),
-            ugv: Vec::new(),
-            planned: Vec::new(),
-            moves: Vec::new(),
-            refuels: Vec::new(),
-            fates: vec![TargetFate::default(); n],
-            moments: Vec::new(),
-            events: Vec::new(),
-            status: None,
-            reason: None,
-            end: 0.0,
-        };
-        let target = |i: usize, what: &str| {
-            if i < n {
-                Ok(i)
-            } else {
-                Err(format!("{what} names target {i}, the mission has {n}"))
-            }
-        };
-        let mut last_backtrack: Option<f64> = None;
-        // The latest plan's site per segment, and the site in force.
-        let mut plan_ends: Vec<(u32, [f64; 2])> = Vec::new();
-        let mut current: Option<[f64; 2]> = None;
+        let mut tr = Trace::start(&first.event)?;
+        let mut reading = Reading::default();
         for line in &lines[1..] {
             let t = line.t;
             tr.end = tr.end.max(t);
@@ -178,83 +149,7 @@ impl Trace {
                     heading: *heading,
                 }),
                 other => {
-                    match other {
-                        Event::Plan { segments } => {
-                            if tr.planned.is_empty() {
-                                tr.planned = segments.iter().map(|s| s.end).collect();
-                            }
-                            plan_ends = segments.iter().map(|s| (s.segment, s.end)).collect();
-                        }
-                        Event::SiteUpdate {
-                            segment,
-                            x,
-                            y,
-                            reason,
-                        } => {
-                            let to = [*x, *y];
-                            let from = match reason {
-                                SiteReason::Case5 => plan_ends
-                                    .iter()
-                                    .find(|(k, _)| k == segment)
-                                    .map(|(_, e)| *e),
-                                SiteReason::Backtrack | SiteReason::Fallback => current,
-                                _ => None,
-                            };
-                            if *reason == SiteReason::Backtrack {
-                                // One episode is a run of consecutive ticks: extend it.
-                                let extends = last_backtrack.is_some_and(|b| t - b <= 1.5 * tr.dt);
-                                match tr.moves.last_mut() {
-                                    Some(m) if extends && m.reason == SiteReason::Backtrack => {
-                                        m.to = to
-                                    }
-                                    _ => {
-                                        tr.moment(t, false);
-                                        if let Some(from) = from {
-                                            tr.moves.push(SiteShift {
-                                                t,
-                                                from,
-                                                to,
-                                                reason: *reason,
-                                            });
-                                        }
-                                    }
-                                }
-                                last_backtrack = Some(t);
-                            } else if let Some(from) = from {
-                                tr.moves.push(SiteShift {
-                                    t,
-                                    from,
-                                    to,
-                                    reason: *reason,
-                                });
-                            }
-                            current = Some(to);
-                        }
-                        Event::RefuelStart { x, y } => tr.refuels.push((t, *x, *y)),
-                        Event::ProcessingDone { target: i, .. } => {
-                            let f = &mut tr.fates[target(*i, "processing_done")?];
-                            f.processed = true;
-                            f.done_at = Some(t);
-                        }
-                        Event::ProcessingAbandoned { target: i } => {
-                            tr.fates[target(*i, "processing_abandoned")?].abandoned += 1;
-                            tr.moment(t, true);
-                        }
-                        Event::TargetDeferred { target: i, .. } => {
-                            tr.fates[target(*i, "target_deferred")?].deferred += 1;
-                        }
-                        Event::TargetUnserviceable { target: i, .. } => {
-                            tr.fates[target(*i, "target_unserviceable")?].unserviceable = true;
-                        }
-                        Event::ProcessingStart { target: i } => {
-                            target(*i, "processing_start")?;
-                        }
-                        Event::MissionEnd { status, reason, .. } => {
-                            tr.status = Some(*status);
-                            tr.reason = Some(reason.clone());
-                        }
-                        _ => {}
-                    }
+                    tr.event(t, other, &mut reading)?;
                     tr.events.push(line.clone());
                 }
             }
@@ -263,6 +158,147 @@ impl Trace {
             return Err("the log has no uav or ugv lines".into());
         }
         Ok(tr)
+    }
+
+    /// An empty trace of the mission `mission_start` describes.
+    fn start(first: &Event) -> Result<Trace, String> {
+        let Event::MissionStart {
+            scenario,
+            dt,
+            depot,
+            targets,
+            uav,
+            ugv,
+            rendezvous_radius,
+            policy,
+            ..
+        } = first
+        else {
+            return Err("the first line is not mission_start".into());
+        };
+        Ok(Trace {
+            scenario: scenario.clone(),
+            policy: policy.to_string(),
+            dt: *dt,
+            depot: *depot,
+            targets: targets.clone(),
+            uav_speed: uav.speed,
+            ugv_speed: ugv.speed,
+            fuel_capacity: uav.fuel_capacity,
+            fuel_per_metre: uav.fuel_per_metre,
+            reserve: uav.reserve,
+            rendezvous_radius: *rendezvous_radius,
+            uav: Vec::new(),
+            ugv: Vec::new(),
+            planned: Vec::new(),
+            moves: Vec::new(),
+            refuels: Vec::new(),
+            fates: vec![TargetFate::default(); targets.len()],
+            moments: Vec::new(),
+            events: Vec::new(),
+            status: None,
+            reason: None,
+            end: 0.0,
+        })
+    }
+
+    /// An event other than a sample, at `t`.
+    fn event(&mut self, t: f64, e: &Event, reading: &mut Reading) -> Result<(), String> {
+        let n = self.targets.len();
+        let target = |i: usize, what: &str| {
+            if i < n {
+                Ok(i)
+            } else {
+                Err(format!("{what} names target {i}, the mission has {n}"))
+            }
+        };
+        match e {
+            Event::Plan { segments } => {
+                if self.planned.is_empty() {
+                    self.planned = segments.iter().map(|s| s.end).collect();
+                }
+                reading.plan_ends = segments.iter().map(|s| (s.segment, s.end)).collect();
+            }
+            Event::SiteUpdate {
+                segment,
+                x,
+                y,
+                reason,
+            } => self.site_update(t, *segment, [*x, *y], *reason, reading),
+            Event::RefuelStart { x, y } => self.refuels.push((t, *x, *y)),
+            Event::ProcessingDone { target: i, .. } => {
+                let f = &mut self.fates[target(*i, "processing_done")?];
+                f.processed = true;
+                f.done_at = Some(t);
+            }
+            Event::ProcessingAbandoned { target: i } => {
+                self.fates[target(*i, "processing_abandoned")?].abandoned += 1;
+                self.moment(t, true);
+            }
+            Event::TargetDeferred { target: i, .. } => {
+                self.fates[target(*i, "target_deferred")?].deferred += 1;
+            }
+            Event::TargetUnserviceable { target: i, .. } => {
+                self.fates[target(*i, "target_unserviceable")?].unserviceable = true;
+            }
+            Event::ProcessingStart { target: i } => {
+                target(*i, "processing_start")?;
+            }
+            Event::MissionEnd { status, reason, .. } => {
+                self.status = Some(*status);
+                self.reason = Some(reason.clone());
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// A site update: a move off the plan, and a backtracking episode begun or extended.
+    fn site_update(
+        &mut self,
+        t: f64,
+        segment: u32,
+        to: [f64; 2],
+        reason: SiteReason,
+        reading: &mut Reading,
+    ) {
+        let from = match reason {
+            SiteReason::Case5 => reading
+                .plan_ends
+                .iter()
+                .find(|(k, _)| *k == segment)
+                .map(|(_, e)| *e),
+            SiteReason::Backtrack | SiteReason::Fallback => reading.current,
+            _ => None,
+        };
+        if reason == SiteReason::Backtrack {
+            let extends = reading
+                .last_backtrack
+                .is_some_and(|b| t - b <= 1.5 * self.dt);
+            match self.moves.last_mut() {
+                Some(m) if extends && m.reason == SiteReason::Backtrack => m.to = to,
+                _ => {
+                    self.moment(t, false);
+                    if let Some(from) = from {
+                        self.moves.push(SiteShift {
+                            t,
+                            from,
+                            to,
+                            reason,
+                        });
+                    }
+                }
+            }
+            reading.last_backtrack = Some(t);
+        } else if let Some(from) = from {
+            self.moves.push(SiteShift {
+                t,
+                from,
+                to,
+                reason,
+            });
+        }
+        reading.current = Some(to);
     }
 
     /// Records a key moment at `t` with the latest samples.

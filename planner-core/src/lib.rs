@@ -15,6 +15,7 @@ pub mod online;
 mod params;
 mod path;
 mod plan;
+mod planner_params;
 pub mod policy;
 mod rng;
 mod segment;

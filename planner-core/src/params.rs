@@ -3,7 +3,7 @@
 //! This is deliberately *not* the scenario file: the hidden processing-cost model lives with
 //! the world simulator, and nothing here can carry it.
 
-use crate::policy::PlannerParams;
+use crate::planner_params::PlannerParams;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;

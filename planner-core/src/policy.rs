@@ -7,90 +7,7 @@
 //! has the comparison.
 
 use crate::params::MissionParams;
-use serde::{Deserialize, Serialize};
-use std::fmt;
-use std::str::FromStr;
-use thiserror::Error;
-
-/// Which planner the UAV runs.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, Default,
-)]
-#[serde(rename_all = "lowercase")]
-pub enum Policy {
-    /// The paper's string model on a zero-slack Phase 1 plan.
-    #[default]
-    Paper,
-    /// The Phase 1 plan flown as it is: no backtracking, no deferral, no abandonment.
-    Offline,
-    /// Phase 1 budgets `planner.reserve_per_target` fuel units for every target.
-    Reserve,
-    /// Phase 1 budgets each target's true cost (an oracle input: the in-process engine only).
-    Clairvoyant,
-    /// Budgets the declared expected cost, refined by the costs it observes, and re-cuts the
-    /// remaining tour at every rendezvous.
-    Tether,
-}
-
-impl Policy {
-    pub const ALL: [Policy; 5] = [
-        Policy::Paper,
-        Policy::Offline,
-        Policy::Reserve,
-        Policy::Clairvoyant,
-        Policy::Tether,
-    ];
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Policy::Paper => "paper",
-            Policy::Offline => "offline",
-            Policy::Reserve => "reserve",
-            Policy::Clairvoyant => "clairvoyant",
-            Policy::Tether => "tether",
-        }
-    }
-
-    /// Whether the policy runs the online string model (backtracking, Case 4, Case 5).
-    pub fn replans(self) -> bool {
-        self != Policy::Offline
-    }
-
-    /// Whether the policy needs the hidden costs (only an in-process engine can give them).
-    pub fn needs_oracle(self) -> bool {
-        self == Policy::Clairvoyant
-    }
-}
-
-impl fmt::Display for Policy {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-#[derive(Debug, Error, PartialEq)]
-#[error("unknown policy \"{0}\": expected one of paper, offline, reserve, clairvoyant, tether")]
-pub struct UnknownPolicy(pub String);
-
-impl FromStr for Policy {
-    type Err = UnknownPolicy;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Policy::ALL
-            .into_iter()
-            .find(|p| p.as_str() == s)
-            .ok_or_else(|| UnknownPolicy(s.to_string()))
-    }
-}
-
-/// The planner's configuration: public, declared by the operator in the scenario's `[planner]`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-pub struct PlannerParams {
-    pub policy: Policy,
-    /// Fuel units per target: the operator's prior on the mean processing cost (`tether`).
-    pub expected_cost: Option<f64>,
-    /// Fuel units Phase 1 budgets for every target under `reserve`.
-    pub reserve_per_target: Option<f64>,
-}
+pub use crate::planner_params::{PlannerParams, Policy, PolicyError, UnknownPolicy};
 
 /// `tether` budgets this multiple of the expected cost per target: a segment's costs vary
 /// around their mean, and an overrun costs more (a backtrack, deferrals, at worst a restart)
@@ -109,47 +26,6 @@ pub const PRIOR_WEIGHT: f64 = 4.0;
 /// Largest share of a tank's range one target's budget may take: beyond it no segmentation might
 /// exist, and the online model handles whatever the budget does not cover.
 pub const MAX_BUDGET_SHARE: f64 = 0.5;
-
-#[derive(Debug, Error, PartialEq)]
-pub enum PolicyError {
-    #[error(
-        "policy \"clairvoyant\" plans with the true processing costs, which only the in-process \
-         engine has (tether sim, tether sweep); tether run and the agent processes cannot use it"
-    )]
-    NoOracle,
-    #[error(
-        "policy \"reserve\" needs planner.reserve_per_target (fuel units per target), or \
-         planner.expected_cost to derive it from"
-    )]
-    NoReserve,
-    #[error("the oracle gave {got} costs for {want} targets")]
-    OracleSize { got: usize, want: usize },
-}
-
-impl PlannerParams {
-    /// The reserve `reserve` budgets per target: declared, else twice the expected cost.
-    pub fn reserve(&self) -> Option<f64> {
-        self.reserve_per_target
-            .or(self.expected_cost.map(|c| 2.0 * c))
-    }
-
-    /// What the declaration must hold: `reserve` needs its reserve (or a prior to derive it).
-    pub fn check_declared(&self) -> Result<(), PolicyError> {
-        match self.policy {
-            Policy::Reserve if self.reserve().is_none() => Err(PolicyError::NoReserve),
-            _ => Ok(()),
-        }
-    }
-
-    /// What a policy may be run with: the declaration, and `clairvoyant` its oracle.
-    pub fn check(&self, oracle: Option<&[f64]>) -> Result<(), PolicyError> {
-        self.check_declared()?;
-        match self.policy {
-            Policy::Clairvoyant if oracle.is_none() => Err(PolicyError::NoOracle),
-            _ => Ok(()),
-        }
-    }
-}
 
 /// Fuel units Phase 1 budgets for each target (scenario order), capped at
 /// [`MAX_BUDGET_SHARE`] of the usable tank. `oracle`: the true costs, for `clairvoyant` only

@@ -7,9 +7,10 @@
 const SLACK_S: f64 = 1e-9;
 
 /// Whole ticks of `dt` seconds that cover `seconds` (0 for none or less). The slack is taken in
-/// seconds, `(seconds - 1e-9) / dt`, as the world's clock and the planner have always counted
-/// (the reference logs pin it); the fault model used to take it in ticks, `seconds / dt - 1e-9`,
-/// which agrees on every duration a scenario can write to within 1e-9 s of a tick boundary.
+/// seconds, `(seconds - 1e-9) / dt`: the rounding the reference logs (`tests/tests/golden.rs`)
+/// need, since the world's refuelling and the planner's radio bound count with it. Taking it in
+/// ticks instead (`seconds / dt - 1e-9`) differs only for durations within 1e-9 s of a tick
+/// boundary.
 pub fn ticks_covering(seconds: f64, dt: f64) -> u64 {
     ((seconds - SLACK_S) / dt).ceil().max(0.0) as u64
 }

@@ -28,15 +28,99 @@ fn at(line: usize, message: impl Into<String>) -> TsplibError {
     }
 }
 
+/// What the header lines have said so far.
+#[derive(Default)]
+struct Header {
+    name: Option<String>,
+    dimension: Option<usize>,
+    euc_2d: bool,
+}
+
+impl Header {
+    /// One `KEY: value` line.
+    fn keyword(&mut self, line_no: usize, line: &str) -> Result<(), TsplibError> {
+        let Some((key, value)) = line.split_once(':') else {
+            return Err(at(
+                line_no,
+                format!("expected `KEY: value` or a section name, got {line:?}"),
+            ));
+        };
+        let (key, value) = (key.trim(), value.trim());
+        match key {
+            "NAME" => self.name = Some(value.to_string()),
+            "COMMENT" => {}
+            "TYPE" if value == "TSP" => {}
+            "TYPE" => {
+                return Err(at(
+                    line_no,
+                    format!("TYPE {value:?} is not supported (only TSP)"),
+                ));
+            }
+            "DIMENSION" => {
+                let d: usize = value.parse().map_err(|_| {
+                    at(
+                        line_no,
+                        format!("DIMENSION {value:?} is not a whole number"),
+                    )
+                })?;
+                if d == 0 {
+                    return Err(at(line_no, "DIMENSION must be at least 1"));
+                }
+                self.dimension = Some(d);
+            }
+            "EDGE_WEIGHT_TYPE" if value == "EUC_2D" => self.euc_2d = true,
+            "EDGE_WEIGHT_TYPE" => {
+                return Err(at(
+                    line_no,
+                    format!("EDGE_WEIGHT_TYPE {value:?} is not supported (only EUC_2D)"),
+                ));
+            }
+            other => return Err(at(line_no, format!("unknown keyword {other:?}"))),
+        }
+        Ok(())
+    }
+}
+
+/// One `id x y` line of NODE_COORD_SECTION, stored into `coords` (ids 1..=coords.len()).
+fn coordinate(
+    line_no: usize,
+    line: &str,
+    coords: &mut [Option<Point2<f64>>],
+) -> Result<(), TsplibError> {
+    let dim = coords.len();
+    let fields: Vec<&str> = line.split_whitespace().collect();
+    if fields.len() != 3 {
+        return Err(at(line_no, format!("expected `id x y`, got {line:?}")));
+    }
+    let id: usize = fields[0].parse().map_err(|_| {
+        at(
+            line_no,
+            format!("node id {:?} is not a whole number", fields[0]),
+        )
+    })?;
+    let number = |axis: &str, f: &str| {
+        f.parse::<f64>()
+            .map_err(|_| at(line_no, format!("{axis} coordinate {f:?} is not a number")))
+    };
+    let (x, y) = (number("x", fields[1])?, number("y", fields[2])?);
+    if !(x.is_finite() && y.is_finite()) {
+        return Err(at(line_no, "coordinates must be finite"));
+    }
+    if id == 0 || id > dim {
+        return Err(at(line_no, format!("node id {id} outside 1..={dim}")));
+    }
+    if coords[id - 1].replace(Point2::new(x, y)).is_some() {
+        return Err(at(line_no, format!("node id {id} appears twice")));
+    }
+    Ok(())
+}
+
 /// Parses the text of a `.tsp` file.
 pub fn parse_tsplib(text: &str) -> Result<TsplibInstance, TsplibError> {
-    let mut name = None;
-    let mut dimension: Option<usize> = None;
-    let mut weight_type = None;
+    let mut header = Header::default();
     let mut coords: Vec<Option<Point2<f64>>> = Vec::new();
     let mut in_coords = false;
     let mut coord_count = 0usize;
-
     for (i, raw) in text.lines().enumerate() {
         let line_no = i + 1;
         let line = raw.trim();
@@ -49,98 +133,28 @@ pub fn parse_tsplib(text: &str) -> Result<TsplibInstance, TsplibError> {
         if in_coords {
             let first = line.split_whitespace().next().unwrap_or("");
             if first.parse::<f64>().is_ok() {
-                let dim = dimension.expect("checked before the section starts");
-                let fields: Vec<&str> = line.split_whitespace().collect();
-                if fields.len() != 3 {
-                    return Err(at(line_no, format!("expected `id x y`, got {line:?}")));
-                }
-                let id: usize = fields[0].parse().map_err(|_| {
-                    at(
-                        line_no,
-                        format!("node id {:?} is not a whole number", fields[0]),
-                    )
-                })?;
-                let x: f64 = fields[1].parse().map_err(|_| {
-                    at(
-                        line_no,
-                        format!("x coordinate {:?} is not a number", fields[1]),
-                    )
-                })?;
-                let y: f64 = fields[2].parse().map_err(|_| {
-                    at(
-                        line_no,
-                        format!("y coordinate {:?} is not a number", fields[2]),
-                    )
-                })?;
-                if !(x.is_finite() && y.is_finite()) {
-                    return Err(at(line_no, "coordinates must be finite"));
-                }
-                if id == 0 || id > dim {
-                    return Err(at(line_no, format!("node id {id} outside 1..={dim}")));
-                }
-                if coords[id - 1].replace(Point2::new(x, y)).is_some() {
-                    return Err(at(line_no, format!("node id {id} appears twice")));
-                }
+                coordinate(line_no, line, &mut coords)?;
                 coord_count += 1;
                 continue;
             }
             in_coords = false;
         }
         if line.trim_end_matches(':').trim_end() == "NODE_COORD_SECTION" {
-            let Some(dim) = dimension else {
+            let Some(dim) = header.dimension else {
                 return Err(at(line_no, "NODE_COORD_SECTION before DIMENSION"));
             };
-            if weight_type.is_none() {
+            if !header.euc_2d {
                 return Err(at(line_no, "NODE_COORD_SECTION before EDGE_WEIGHT_TYPE"));
             }
             coords = vec![None; dim];
             in_coords = true;
             continue;
         }
-        let Some((key, value)) = line.split_once(':') else {
-            return Err(at(
-                line_no,
-                format!("expected `KEY: value` or a section name, got {line:?}"),
-            ));
-        };
-        let (key, value) = (key.trim(), value.trim());
-        match key {
-            "NAME" => name = Some(value.to_string()),
-            "COMMENT" => {}
-            "TYPE" => {
-                if value != "TSP" {
-                    return Err(at(
-                        line_no,
-                        format!("TYPE {value:?} is not supported (only TSP)"),
-                    ));
-                }
-            }
-            "DIMENSION" => {
-                let d: usize = value.parse().map_err(|_| {
-                    at(
-                        line_no,
-                        format!("DIMENSION {value:?} is not a whole number"),
-                    )
-                })?;
-                if d == 0 {
-                    return Err(at(line_no, "DIMENSION must be at least 1"));
-                }
-                dimension = Some(d);
-            }
-            "EDGE_WEIGHT_TYPE" => {
-                if value != "EUC_2D" {
-                    return Err(at(
-                        line_no,
-                        format!("EDGE_WEIGHT_TYPE {value:?} is not supported (only EUC_2D)"),
-                    ));
-                }
-                weight_type = Some(());
-            }
-            other => return Err(at(line_no, format!("unknown keyword {other:?}"))),
-        }
+        header.keyword(line_no, line)?;
     }
-
-    let dim = dimension.ok_or_else(|| TsplibError::Whole("no DIMENSION given".into()))?;
+    let dim = header
+        .dimension
+        .ok_or_else(|| TsplibError::Whole("no DIMENSION given".into()))?;
     if coords.is_empty() {
         return Err(TsplibError::Whole("no NODE_COORD_SECTION found".into()));
     }
@@ -151,7 +165,7 @@ pub fn parse_tsplib(text: &str) -> Result<TsplibInstance, TsplibError> {
         )));
     }
     Ok(TsplibInstance {
-        name: name.unwrap_or_default(),
+        name: header.name.unwrap_or_default(),
         points: coords
             .into_iter()
             .map(|c| c.expect("all present"))

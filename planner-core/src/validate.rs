@@ -78,15 +78,20 @@ fn foot(p: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> (f64, f64) {
 
 /// Checks every rule a Phase 1 plan must keep; returns all violations found.
 pub fn validate_plan(params: &MissionParams, plan: &Plan) -> Result<(), Vec<PlanViolation>> {
-    let mut v = Vec::new();
     if plan.segments.is_empty() {
         return Err(vec![PlanViolation::NoSegments]);
     }
-    let range = params.uav.range_m();
-    let endurance = params.uav.endurance_s();
-    let n = params.targets.len();
+    let mut v = Vec::new();
+    check_endpoints(params, plan, &mut v);
+    if check_coverage(params, plan, &mut v) {
+        check_sites_on_tour(params, plan, &mut v);
+    }
+    check_limits(params, plan, &mut v);
+    if v.is_empty() { Ok(()) } else { Err(v) }
+}
 
-    // Endpoints and continuity.
+/// The plan starts and ends at the depot and its segments join up.
+fn check_endpoints(params: &MissionParams, plan: &Plan, v: &mut Vec<PlanViolation>) {
     let first = plan.segments[0].start;
     if (first - params.depot).norm() > POINT_TOL {
         v.push(PlanViolation::WrongStart(first.x, first.y));
@@ -100,8 +105,12 @@ pub fn validate_plan(params: &MissionParams, plan: &Plan) -> Result<(), Vec<Plan
             v.push(PlanViolation::Discontinuous(k + 1, k));
         }
     }
+}
 
-    // Every target exactly once.
+/// Every target exactly once, in the plan's order. Returns whether every target it names
+/// exists (the tour can then be rebuilt).
+fn check_coverage(params: &MissionParams, plan: &Plan, v: &mut Vec<PlanViolation>) -> bool {
+    let n = params.targets.len();
     let mut count = vec![0usize; n];
     let mut all_known = true;
     for (k, s) in plan.segments.iter().enumerate() {
@@ -124,41 +133,52 @@ pub fn validate_plan(params: &MissionParams, plan: &Plan) -> Result<(), Vec<Plan
             _ => v.push(PlanViolation::DuplicateTarget(t)),
         }
     }
-    let concatenated: Vec<usize> = plan
+    if !plan
         .segments
         .iter()
-        .flat_map(|s| s.targets.clone())
-        .collect();
-    if concatenated != plan.order {
+        .flat_map(|s| &s.targets)
+        .eq(&plan.order)
+    {
         v.push(PlanViolation::OrderMismatch);
     }
+    all_known
+}
 
-    // Each interior site lies on the tour edge between the last target before it and the
-    // first after it, and sites on one edge come in order.
-    if all_known {
-        let mut tour: Vec<Point2<f64>> = vec![params.depot];
-        tour.extend(concatenated.iter().map(|&t| params.targets[t]));
-        tour.push(params.depot);
-        let mut done = 0usize; // targets flown before the site
-        let mut previous: Option<(usize, f64)> = None;
-        for k in 0..plan.segments.len() - 1 {
-            done += plan.segments[k].targets.len();
-            let site = plan.segments[k].end;
-            let (a, b) = (tour[done], tour[done + 1]);
-            let (dist, t) = foot(site, a, b);
-            let behind = previous.is_some_and(|(e, pt)| e == done && t + 1e-9 < pt);
-            if dist > POINT_TOL || behind {
-                v.push(PlanViolation::SiteOffTour {
-                    site: k + 1,
-                    x: site.x,
-                    y: site.y,
-                });
-            }
-            previous = Some((done, t));
+/// Each interior site lies on the tour edge between the last target before it and the first
+/// after it, and sites on one edge come in order.
+fn check_sites_on_tour(params: &MissionParams, plan: &Plan, v: &mut Vec<PlanViolation>) {
+    let mut tour: Vec<Point2<f64>> = vec![params.depot];
+    tour.extend(
+        plan.segments
+            .iter()
+            .flat_map(|s| &s.targets)
+            .map(|&t| params.targets[t]),
+    );
+    tour.push(params.depot);
+    let mut done = 0usize; // targets flown before the site
+    let mut previous: Option<(usize, f64)> = None;
+    for k in 0..plan.segments.len() - 1 {
+        done += plan.segments[k].targets.len();
+        let site = plan.segments[k].end;
+        let (a, b) = (tour[done], tour[done + 1]);
+        let (dist, t) = foot(site, a, b);
+        let behind = previous.is_some_and(|(e, pt)| e == done && t + 1e-9 < pt);
+        if dist > POINT_TOL || behind {
+            v.push(PlanViolation::SiteOffTour {
+                site: k + 1,
+                x: site.x,
+                y: site.y,
+            });
         }
+        previous = Some((done, t));
     }
+}
 
-    // Range, endurance and the reported figures.
+/// Range, endurance and the figures the plan reports about itself.
+fn check_limits(params: &MissionParams, plan: &Plan, v: &mut Vec<PlanViolation>) {
+    let range = params.uav.range_m();
+    let endurance = params.uav.endurance_s();
+    let n = params.targets.len();
     let mut heading = params.ugv.heading;
     let mut tour_length = 0.0;
     let mut ugv_length = 0.0;
@@ -187,38 +207,35 @@ pub fn validate_plan(params: &MissionParams, plan: &Plan) -> Result<(), Vec<Plan
                 endurance,
             });
         }
-        for (field, reported, actual) in [
+        let reported = [
             ("length", s.length, length),
             ("slack", s.slack, range - length),
             ("ugv_hop", s.ugv_hop, m.distance),
             ("ugv_time", s.ugv_time, m.time),
-        ] {
-            if !close(reported, actual) {
-                v.push(PlanViolation::Misreported {
-                    segment,
-                    field,
-                    reported,
-                    actual,
-                });
-            }
-        }
+        ];
+        misreported(segment, &reported, v);
         tour_length += length;
         ugv_length += m.distance;
     }
-    for (field, reported, actual) in [
+    let totals = [
         ("tour_length", plan.tour_length, tour_length),
         ("ugv_length", plan.ugv_length, ugv_length),
-    ] {
+    ];
+    misreported(0, &totals, v);
+}
+
+/// (field, reported, actual) figures of `segment` (0: the whole plan) that disagree.
+fn misreported(segment: usize, figures: &[(&'static str, f64, f64)], v: &mut Vec<PlanViolation>) {
+    for &(field, reported, actual) in figures {
         if !close(reported, actual) {
             v.push(PlanViolation::Misreported {
-                segment: 0,
+                segment,
                 field,
                 reported,
                 actual,
             });
         }
     }
-    if v.is_empty() { Ok(()) } else { Err(v) }
 }
 
 #[cfg(test)]

@@ -140,6 +140,16 @@ impl Default for FaultProfile {
 #[error("{0}")]
 pub struct FaultError(pub String);
 
+impl FaultError {
+    /// The message with the command-line flags' names instead of the scenario's keys.
+    pub fn for_flags(&self) -> String {
+        self.0
+            .replace("faults.reorder_delay", "--fault-reorder-delay")
+            .replace("faults.outages", "--fault-outage")
+            .replace("faults.", "--fault-")
+    }
+}
+
 impl FaultProfile {
     /// No faults at all.
     pub fn is_none(&self) -> bool {
@@ -165,8 +175,8 @@ impl FaultProfile {
             }
         }
         let secs = [
-            ("delay_min", self.delay_min),
-            ("delay_max", self.delay_max),
+            ("delay", self.delay_min),
+            ("delay", self.delay_max),
             ("reorder_delay", self.reorder_delay),
         ];
         for (field, v) in secs {
@@ -181,6 +191,12 @@ impl FaultProfile {
                 "faults.delay: the minimum ({} s) exceeds the maximum ({} s)",
                 self.delay_min, self.delay_max
             )));
+        }
+        if self.reorder > 0.0 && self.reorder_delay == 0.0 {
+            return Err(FaultError(
+                "faults.reorder needs faults.reorder_delay > 0 (how long a message is held back)"
+                    .into(),
+            ));
         }
         for o in &self.outages {
             if !(o.from.is_finite() && o.to.is_finite() && 0.0 <= o.from && o.from < o.to) {

@@ -3,11 +3,7 @@
 use planner_core::{SegmentOptions, plan_mission, validate_plan};
 use serde_json::Value;
 use std::path::Path;
-use tests::{run_cli, stderr, stdout, workspace_root};
-
-fn tether(args: &[&str]) -> std::process::Output {
-    run_cli(env!("CARGO_BIN_EXE_tether-under-test"), args)
-}
+use tests::{stderr, stdout, tether, workspace_root};
 
 fn scenario_text() -> String {
     std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap()
@@ -24,7 +20,7 @@ fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
 
 #[test]
 fn plan_json_for_the_paper_scenario_is_a_valid_plan() {
-    let o = tether(&["plan", "scenarios/paper.toml", "--json"]);
+    let o = tether!(&["plan", "scenarios/paper.toml", "--json"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let v: Value = serde_json::from_str(stdout(&o).trim()).expect("one JSON object");
     for key in ["tour_length", "ugv_length", "segments"] {
@@ -77,7 +73,7 @@ fn plan_json_for_the_paper_scenario_is_a_valid_plan() {
 
 #[test]
 fn plan_table_is_readable() {
-    let o = tether(&["plan", "scenarios/paper.toml"]);
+    let o = tether!(&["plan", "scenarios/paper.toml"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = stdout(&o);
     assert!(out.contains("refuel stops"), "{out}");
@@ -86,8 +82,8 @@ fn plan_table_is_readable() {
 
 #[test]
 fn plan_is_deterministic_across_processes() {
-    let a = tether(&["plan", "scenarios/paper.toml", "--json"]);
-    let b = tether(&["plan", "scenarios/paper.toml", "--json"]);
+    let a = tether!(&["plan", "scenarios/paper.toml", "--json"]);
+    let b = tether!(&["plan", "scenarios/paper.toml", "--json"]);
     assert_eq!(a.stdout, b.stdout);
 }
 
@@ -131,7 +127,7 @@ fn bad_scenarios_exit_2_naming_field_and_line() {
     ];
     for (name, body, needle) in cases {
         let p = temp_file(name, &body);
-        let o = tether(&["plan", p.to_str().unwrap()]);
+        let o = tether!(&["plan", p.to_str().unwrap()]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{name}: {err}");
         assert!(err.contains(needle), "{name}: {err}");
@@ -143,18 +139,18 @@ fn bad_scenarios_exit_2_naming_field_and_line() {
 
 #[test]
 fn missing_files_and_bad_usage_exit_2() {
-    let o = tether(&["plan", "no/such/file.toml"]);
+    let o = tether!(&["plan", "no/such/file.toml"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
         stderr(&o).contains("cannot read scenario no/such/file.toml"),
         "{}",
         stderr(&o)
     );
-    let o = tether(&["plan"]);
+    let o = tether!(&["plan"]);
     assert_eq!(o.status.code(), Some(2));
-    let o = tether(&["fly"]);
+    let o = tether!(&["fly"]);
     assert_eq!(o.status.code(), Some(2));
-    let o = tether(&["tsp", "x.tsp", "--time-ms", "soon"]);
+    let o = tether!(&["tsp", "x.tsp", "--time-ms", "soon"]);
     assert_eq!(o.status.code(), Some(2));
 }
 
@@ -162,7 +158,7 @@ fn missing_files_and_bad_usage_exit_2() {
 fn tsp_reads_tsplib_and_prints_one_json_line() {
     let text = "NAME : square\nTYPE: TSP\nDIMENSION : 4\nEDGE_WEIGHT_TYPE: EUC_2D\nNODE_COORD_SECTION\n1 0 0\n2 0 10\n3 10 10\n4 10 0\n";
     let p = temp_file("square.tsp", text);
-    let o = tether(&["tsp", p.to_str().unwrap(), "--seed", "3"]);
+    let o = tether!(&["tsp", p.to_str().unwrap(), "--seed", "3"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let line = stdout(&o);
     assert_eq!(line.lines().count(), 1);
@@ -172,7 +168,7 @@ fn tsp_reads_tsplib_and_prints_one_json_line() {
     assert_eq!(v["length"], 40.0);
     assert!(v["ms"].as_f64().unwrap() >= 0.0);
 
-    let o = tether(&["tsp", p.to_str().unwrap(), "--time-ms", "20"]);
+    let o = tether!(&["tsp", p.to_str().unwrap(), "--time-ms", "20"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
 
@@ -180,7 +176,7 @@ fn tsp_reads_tsplib_and_prints_one_json_line() {
 fn tsp_errors_carry_the_line_number() {
     let text = "NAME: bad\nTYPE: TSP\nDIMENSION: 2\nEDGE_WEIGHT_TYPE: EUC_2D\nNODE_COORD_SECTION\n1 0 0\n2 zero 1\n";
     let p = temp_file("bad.tsp", text);
-    let o = tether(&["tsp", p.to_str().unwrap()]);
+    let o = tether!(&["tsp", p.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     let err = stderr(&o);
     assert!(

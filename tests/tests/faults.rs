@@ -2,15 +2,13 @@
 //! declared bound every mission completes with no depletion and a log that checks; beyond it
 //! the table still comes out (no panic), and the columns are the documented ones.
 
-use tests::{run_cli, stderr, stdout};
-
-const BIN: &str = env!("CARGO_BIN_EXE_tether-under-test");
+use tests::{bin, run_cli, stderr, stdout};
 
 #[test]
 fn within_the_bound_every_mission_completes_and_beyond_it_the_table_still_comes_out() {
     let csv = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("faults.csv");
     let o = run_cli(
-        BIN,
+        bin!(),
         &[
             "faults",
             "scenarios/paper-radio.toml",
@@ -81,7 +79,7 @@ fn bad_fault_flags_are_usage_errors() {
     for (flags, needle) in cases {
         let mut args = vec!["sim", "scenarios/paper.toml"];
         args.extend_from_slice(flags);
-        let o = run_cli(BIN, &args);
+        let o = run_cli(bin!(), &args);
         assert_eq!(o.status.code(), Some(2), "{flags:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(needle), "{flags:?}: {}", stderr(&o));
     }

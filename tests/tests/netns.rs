@@ -9,9 +9,7 @@
 use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
-use tests::{Host, run_cli, start_mission, stdout, workspace_root};
-
-const BIN: &str = env!("CARGO_BIN_EXE_tether-under-test");
+use tests::{Host, bin, run_cli, start_mission, stdout, workspace_root};
 
 fn can_make_namespaces() -> bool {
     let root = Command::new("id")
@@ -130,7 +128,7 @@ fn a_mission_completes_across_three_namespaced_hosts() {
     // Lockstep: the paper's mission, equal to the in-process engine's.
     let log = out.join("lockstep.jsonl");
     let m = start_mission(
-        BIN,
+        bin!(),
         "scenarios/paper.toml",
         &[s("--events"), s(log.to_str().unwrap())],
         &[
@@ -144,7 +142,7 @@ fn a_mission_completes_across_three_namespaced_hosts() {
     tests::assert_all_completed(&m.finish(Duration::from_secs(120)));
     let sim = out.join("sim.jsonl");
     let o = run_cli(
-        BIN,
+        bin!(),
         &[
             "sim",
             "scenarios/paper.toml",
@@ -177,7 +175,7 @@ fn a_mission_completes_across_three_namespaced_hosts() {
     .unwrap();
     let rlog = out.join("realtime.jsonl");
     let m = start_mission(
-        BIN,
+        bin!(),
         short.to_str().unwrap(),
         // Real latency across the bridge counts against the radio's bound at five times real
         // time (docs/faults.md): declare one, as a user of a real network would.
@@ -200,6 +198,6 @@ fn a_mission_completes_across_three_namespaced_hosts() {
     let outs = m.finish(Duration::from_secs(120));
     tests::assert_all_completed(&outs);
     assert!(stdout(&outs[0]).contains(r#""mode":"realtime""#));
-    let c = run_cli(BIN, &["check", rlog.to_str().unwrap()]);
+    let c = run_cli(bin!(), &["check", rlog.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
 }

@@ -2,26 +2,12 @@
 //! and the README's Python snippet), garbage thrown at a mission's keys, two missions side by
 //! side, and a second process claiming a role that is taken.
 
-use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-use tests::{Host, Mission, run_cli, start_mission, stderr, stdout, workspace_root};
-
-const BIN: &str = env!("CARGO_BIN_EXE_tether-under-test");
-
-/// One mission at a time: they share the machine's two cores with the real-time ones.
-static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-fn out_dir() -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("network");
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use tests::{
+    Host, Mission, bin, out_dir, run_cli, serial, start_mission, stderr, summary, workspace_root,
+};
 
 fn s(x: &str) -> String {
     x.to_string()
@@ -36,7 +22,7 @@ fn scenario(name: &str, targets: &str) -> PathBuf {
     let t = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
     let start = t.find("points = [").unwrap();
     let end = t.find("]\n\n[processing]").unwrap() + 2;
-    let p = out_dir().join(format!("{name}.toml"));
+    let p = out_dir!("network").join(format!("{name}.toml"));
     std::fs::write(&p, format!("{}{targets}{}", &t[..start], &t[end..])).unwrap();
     p
 }
@@ -51,12 +37,12 @@ fn short() -> PathBuf {
 
 /// `tether sim`'s log for a scenario and seed.
 fn sim_log(scenario: &Path, seed: &str) -> Vec<u8> {
-    let log = out_dir().join(format!(
+    let log = out_dir!("network").join(format!(
         "sim-{}-{seed}.jsonl",
         scenario.file_stem().unwrap().to_string_lossy()
     ));
     let o = run_cli(
-        BIN,
+        bin!(),
         &[
             "sim",
             scenario.to_str().unwrap(),
@@ -68,10 +54,6 @@ fn sim_log(scenario: &Path, seed: &str) -> Vec<u8> {
     );
     assert!(o.status.code().is_some_and(|c| c <= 1), "{}", stderr(&o));
     std::fs::read(&log).unwrap()
-}
-
-fn summary(o: &std::process::Output) -> Value {
-    serde_json::from_str(stdout(o).lines().last().expect("a summary")).expect("JSON")
 }
 
 /// A plain Zenoh peer (what any client would open), listening on `listen`.
@@ -105,7 +87,7 @@ fn is_subsequence(got: &[String], all: &[&str]) -> bool {
 fn telemetry_reaches_a_plain_zenoh_subscriber_as_the_log_lines() {
     let _serial = serial();
     let mission = format!("tele-{}", std::process::id());
-    let log = out_dir().join("tele.jsonl");
+    let log = out_dir!("network").join("tele.jsonl");
     let observer = Host::local();
     let rt = runtime();
     let (session, rx) = rt.block_on(async {
@@ -124,7 +106,7 @@ fn telemetry_reaches_a_plain_zenoh_subscriber_as_the_log_lines() {
     });
     let (w, a, g) = (Host::local(), Host::local(), Host::local());
     let m = start_mission(
-        BIN,
+        bin!(),
         short().to_str().unwrap(),
         &[
             s("--rtf"),
@@ -189,7 +171,7 @@ fn the_readme_python_snippet_watches_a_live_mission() {
     }
     let _serial = serial();
     let mission = format!("py-{}", std::process::id());
-    let log = out_dir().join("py.jsonl");
+    let log = out_dir!("network").join("py.jsonl");
     let (w, a, g) = (Host::local(), Host::local(), Host::local());
     let mut py = Command::new("python3")
         .args(["examples/watch.py", &mission, &w.endpoint])
@@ -207,7 +189,7 @@ fn the_readme_python_snippet_watches_a_live_mission() {
         s
     });
     let m = start_mission(
-        BIN,
+        bin!(),
         short().to_str().unwrap(),
         &[s("--rtf"), s("10"), s("--events"), s(log.to_str().unwrap())],
         &common(&mission, "realtime"),
@@ -307,13 +289,13 @@ fn garbage_on_the_mission_keys_is_counted_and_changes_nothing() {
     let _serial = serial();
     let mission = format!("bad-{}", std::process::id());
     let sc = scenario("bad", "random = 60");
-    let log = out_dir().join("bad.jsonl");
+    let log = out_dir!("network").join("bad.jsonl");
     let injector = Host::local();
     let rt = runtime();
     let session = rt.block_on(plain_session(&injector.endpoint, &[]));
     let (w, a, g) = (Host::local(), Host::local(), Host::local());
     let m = start_mission(
-        BIN,
+        bin!(),
         sc.to_str().unwrap(),
         &[
             s("--seed"),
@@ -374,7 +356,10 @@ fn two_missions_on_one_network_run_as_if_alone() {
     let pid = std::process::id();
     let paper = workspace_root().join("scenarios/paper.toml");
     let hosts: Vec<Host> = (0..6).map(|_| Host::local()).collect();
-    let logs = [out_dir().join("iso-a.jsonl"), out_dir().join("iso-b.jsonl")];
+    let logs = [
+        out_dir!("network").join("iso-a.jsonl"),
+        out_dir!("network").join("iso-b.jsonl"),
+    ];
     let seeds = ["1", "8"];
     let mut runs = Vec::new();
     for i in 0..2 {
@@ -389,7 +374,7 @@ fn two_missions_on_one_network_run_as_if_alone() {
             wargs.extend([s("--connect"), hosts[0].endpoint.clone()]);
         }
         runs.push(start_mission(
-            BIN,
+            bin!(),
             paper.to_str().unwrap(),
             &wargs,
             &common(&format!("iso{i}-{pid}"), "lockstep"),
@@ -419,7 +404,7 @@ fn a_second_process_in_a_taken_role_refuses_to_start() {
     let mission = format!("dup-{}", std::process::id());
     let (w, a, g) = (Host::local(), Host::local(), Host::local());
     let m = start_mission(
-        BIN,
+        bin!(),
         short().to_str().unwrap(),
         &[s("--rtf"), s("10")],
         &common(&mission, "realtime"),
@@ -428,7 +413,7 @@ fn a_second_process_in_a_taken_role_refuses_to_start() {
     std::thread::sleep(Duration::from_secs(3));
     let second = Host::local();
     let o = run_cli(
-        BIN,
+        bin!(),
         &[
             "agent",
             "uav",

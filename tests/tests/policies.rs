@@ -3,25 +3,11 @@
 //! / `--svg`.
 
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use tests::{run_cli, stderr, stdout};
-
-fn tether(args: &[&str]) -> std::process::Output {
-    run_cli(env!("CARGO_BIN_EXE_tether-under-test"), args)
-}
-
-fn out_dir() -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("policies");
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn summary(o: &std::process::Output) -> Value {
-    serde_json::from_str(stdout(o).lines().last().expect("a summary line")).expect("JSON")
-}
+use std::path::PathBuf;
+use tests::{out_dir, stderr, stdout, summary, tether};
 
 fn write(name: &str, text: &str) -> PathBuf {
-    let p = out_dir().join(name);
+    let p = out_dir!("policies").join(name);
     std::fs::write(&p, text).unwrap();
     p
 }
@@ -35,8 +21,8 @@ fn every_policy_flies_the_paper_mission_and_its_log_checks() {
         ("clairvoyant", "completed"),
         ("tether", "completed"),
     ] {
-        let log = out_dir().join(format!("paper-{policy}.jsonl"));
-        let o = tether(&[
+        let log = out_dir!("policies").join(format!("paper-{policy}.jsonl"));
+        let o = tether!(&[
             "sim",
             "scenarios/paper.toml",
             "--policy",
@@ -62,7 +48,7 @@ fn every_policy_flies_the_paper_mission_and_its_log_checks() {
             assert!(s["reason"].as_str().unwrap().starts_with("fuel depletion"));
         } else {
             // The checker knows nothing of policies: the same rules hold for every one.
-            let c = tether(&["check", log.to_str().unwrap()]);
+            let c = tether!(&["check", log.to_str().unwrap()]);
             assert!(c.status.success(), "{policy}: {}", stdout(&c));
         }
     }
@@ -71,7 +57,7 @@ fn every_policy_flies_the_paper_mission_and_its_log_checks() {
 #[test]
 fn tether_beats_paper_on_the_paper_mission() {
     let time = |policy: &str| {
-        let s = summary(&tether(&[
+        let s = summary(&tether!(&[
             "sim",
             "scenarios/paper.toml",
             "--policy",
@@ -93,7 +79,7 @@ fn budgets_shape_phase1() {
     let segments = |extra: &[&str]| {
         let mut args = vec!["plan", "scenarios/paper.toml", "--json"];
         args.extend(extra);
-        let o = tether(&args);
+        let o = tether!(&args);
         assert!(o.status.success(), "{}", stderr(&o));
         let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
         v["segments"].as_array().unwrap().len()
@@ -105,14 +91,14 @@ fn budgets_shape_phase1() {
 
 #[test]
 fn the_oracle_never_leaves_the_in_process_engine() {
-    let o = tether(&["run", "scenarios/paper.toml", "--policy", "clairvoyant"]);
+    let o = tether!(&["run", "scenarios/paper.toml", "--policy", "clairvoyant"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
         stderr(&o).contains("only the in-process engine"),
         "{}",
         stderr(&o)
     );
-    let o = tether(&[
+    let o = tether!(&[
         "world",
         "scenarios/paper.toml",
         "--mission",
@@ -126,17 +112,17 @@ fn the_oracle_never_leaves_the_in_process_engine() {
 
 #[test]
 fn bad_policy_input_is_a_usage_error() {
-    let o = tether(&["sim", "scenarios/paper.toml", "--policy", "greedy"]);
+    let o = tether!(&["sim", "scenarios/paper.toml", "--policy", "greedy"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("unknown policy"), "{}", stderr(&o));
-    let o = tether(&["sim", "scenarios/paper.toml", "--policy", "reserve"]);
+    let o = tether!(&["sim", "scenarios/paper.toml", "--policy", "reserve"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
         stderr(&o).contains("planner.reserve_per_target"),
         "{}",
         stderr(&o)
     );
-    let o = tether(&["sim", "scenarios/paper.toml", "--expected-cost", "-1"]);
+    let o = tether!(&["sim", "scenarios/paper.toml", "--expected-cost", "-1"]);
     assert_eq!(o.status.code(), Some(2));
     let base =
         std::fs::read_to_string(tests::workspace_root().join("scenarios/paper.toml")).unwrap();
@@ -144,7 +130,7 @@ fn bad_policy_input_is_a_usage_error() {
         "bad-policy.toml",
         &format!("{base}\n[planner]\npolicy = \"fast\"\n"),
     );
-    let o = tether(&["sim", bad.to_str().unwrap()]);
+    let o = tether!(&["sim", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
     let line = base.lines().count() + 3;
@@ -156,7 +142,7 @@ fn bad_policy_input_is_a_usage_error() {
         "bad-prior.toml",
         &format!("{base}\n[planner]\nexpected_cost = -3.0\n"),
     );
-    let o = tether(&["sim", bad.to_str().unwrap()]);
+    let o = tether!(&["sim", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
         stderr(&o).contains("planner.expected_cost"),
@@ -172,16 +158,16 @@ fn count(hay: &str, needle: &str) -> usize {
 
 #[test]
 fn render_draws_the_paper_figure_from_the_log() {
-    let log = out_dir().join("render.jsonl");
-    let o = tether(&[
+    let log = out_dir!("policies").join("render.jsonl");
+    let o = tether!(&[
         "sim",
         "scenarios/paper.toml",
         "--events",
         log.to_str().unwrap(),
     ]);
     assert!(o.status.success());
-    let svg = out_dir().join("render.svg");
-    let o = tether(&["render", log.to_str().unwrap(), "-o", svg.to_str().unwrap()]);
+    let svg = out_dir!("policies").join("render.svg");
+    let o = tether!(&["render", log.to_str().unwrap(), "-o", svg.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).starts_with("wrote "));
     let s = std::fs::read_to_string(&svg).unwrap();
@@ -213,8 +199,8 @@ fn render_draws_the_paper_figure_from_the_log() {
     assert!(s.contains("paper — policy paper — completed at t = 259.1 s"));
 
     // --svg on sim draws the same picture and leaves no scratch log behind.
-    let svg2 = out_dir().join("sim-flag.svg");
-    let o = tether(&[
+    let svg2 = out_dir!("policies").join("sim-flag.svg");
+    let o = tether!(&[
         "sim",
         "scenarios/paper.toml",
         "--svg",
@@ -222,7 +208,7 @@ fn render_draws_the_paper_figure_from_the_log() {
     ]);
     assert!(o.status.success());
     assert_eq!(std::fs::read_to_string(&svg2).unwrap(), s);
-    let leftovers: Vec<_> = std::fs::read_dir(out_dir())
+    let leftovers: Vec<_> = std::fs::read_dir(out_dir!("policies"))
         .unwrap()
         .filter_map(|e| e.ok())
         .filter(|e| e.file_name().to_string_lossy().contains("sim-flag.svg."))
@@ -234,10 +220,13 @@ fn render_draws_the_paper_figure_from_the_log() {
 fn run_flies_a_policy_as_sim_does_and_draws_it() {
     // The policy reaches the agent processes with the spec: the lockstep log equals sim's.
     let (run_log, sim_log) = (
-        out_dir().join("run-tether.jsonl"),
-        out_dir().join("sim-tether.jsonl"),
+        out_dir!("policies").join("run-tether.jsonl"),
+        out_dir!("policies").join("sim-tether.jsonl"),
     );
-    let (svg, html) = (out_dir().join("run.svg"), out_dir().join("run.html"));
+    let (svg, html) = (
+        out_dir!("policies").join("run.svg"),
+        out_dir!("policies").join("run.html"),
+    );
     let flags = ["--policy", "tether", "--expected-cost", "7"];
     let mut args = vec![
         "run",
@@ -252,7 +241,7 @@ fn run_flies_a_policy_as_sim_does_and_draws_it() {
         "--html",
         html.to_str().unwrap(),
     ]);
-    let o = tether(&args);
+    let o = tether!(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     let mut args = vec![
         "sim",
@@ -261,7 +250,7 @@ fn run_flies_a_policy_as_sim_does_and_draws_it() {
         sim_log.to_str().unwrap(),
     ];
     args.extend(flags);
-    assert!(tether(&args).status.success());
+    assert!(tether!(&args).status.success());
     assert!(std::fs::read(&run_log).unwrap() == std::fs::read(&sim_log).unwrap());
     let s = std::fs::read_to_string(&svg).unwrap();
     assert!(
@@ -275,9 +264,9 @@ fn run_flies_a_policy_as_sim_does_and_draws_it() {
 
 #[test]
 fn a_hundred_targets_stay_readable_and_small() {
-    let scen = tests::hundred_target_scenario(&out_dir());
-    let svg = out_dir().join("hundred.svg");
-    let o = tether(&[
+    let scen = tests::hundred_target_scenario(&out_dir!("policies"));
+    let svg = out_dir!("policies").join("hundred.svg");
+    let o = tether!(&[
         "sim",
         scen.to_str().unwrap(),
         "--policy",
@@ -295,7 +284,7 @@ fn a_hundred_targets_stay_readable_and_small() {
 
 #[test]
 fn render_refuses_what_is_not_a_mission_log() {
-    let svg = out_dir().join("never.svg");
+    let svg = out_dir!("policies").join("never.svg");
     for (name, body, says) in [
         ("empty.jsonl", "", "empty"),
         ("junk.jsonl", "not json\n", "line 1"),
@@ -306,11 +295,11 @@ fn render_refuses_what_is_not_a_mission_log() {
         ),
     ] {
         let p = write(name, body);
-        let o = tether(&["render", p.to_str().unwrap(), "-o", svg.to_str().unwrap()]);
+        let o = tether!(&["render", p.to_str().unwrap(), "-o", svg.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(2), "{name}");
         assert!(stderr(&o).contains(says), "{name}: {}", stderr(&o));
     }
-    let o = tether(&[
+    let o = tether!(&[
         "render",
         "/nonexistent/log.jsonl",
         "-o",

@@ -4,36 +4,12 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-use tests::{run_cli, stderr, stdout, workspace_root};
-
-const BIN: &str = env!("CARGO_BIN_EXE_tether-under-test");
-
-/// One multi-process mission at a time: on a 2-core machine, parallel missions would steal the
-/// real-time test's ticks and make it measure the machine rather than the code.
-static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-fn tether(args: &[&str]) -> std::process::Output {
-    run_cli(BIN, args)
-}
-
-fn out_dir() -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("processes");
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn summary(o: &std::process::Output) -> Value {
-    serde_json::from_str(stdout(o).lines().last().expect("a summary")).expect("JSON")
-}
+use tests::{bin, out_dir, serial, stderr, stdout, summary, tether, workspace_root};
 
 /// A scenario file derived from the paper's with `edit` applied.
 fn scenario(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
     let text = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
-    let p = out_dir().join(format!("{name}.toml"));
+    let p = out_dir!("processes").join(format!("{name}.toml"));
     std::fs::write(&p, edit(text)).unwrap();
     p
 }
@@ -76,13 +52,13 @@ fn lockstep_logs_equal_the_in_process_engine_byte_for_byte() {
     for (i, (path, seed, extra)) in cases.iter().enumerate() {
         let p = path.to_str().unwrap();
         let (a, b) = (
-            out_dir().join(format!("sim{i}.jsonl")),
-            out_dir().join(format!("run{i}.jsonl")),
+            out_dir!("processes").join(format!("sim{i}.jsonl")),
+            out_dir!("processes").join(format!("run{i}.jsonl")),
         );
         let with = |cmd: &'static str, log: &Path| {
             let mut v = vec![cmd, p, "--seed", seed, "--events", log.to_str().unwrap()];
             v.extend_from_slice(extra);
-            tether(&v)
+            tether!(&v)
         };
         let s = with("sim", &a);
         assert!(s.status.code().is_some_and(|c| c <= 1), "{}", stderr(&s));
@@ -96,7 +72,7 @@ fn lockstep_logs_equal_the_in_process_engine_byte_for_byte() {
             "case {i}: logs differ"
         );
         if extra.is_empty() {
-            let c = tether(&["check", b.to_str().unwrap()]);
+            let c = tether!(&["check", b.to_str().unwrap()]);
             assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
         }
         if i >= 3 {
@@ -128,8 +104,8 @@ fn realtime_mode_completes_and_its_log_checks() {
     let _serial = serial();
     // At ten times real time: 5 ms per tick.
     let short = short();
-    let log = out_dir().join("realtime.jsonl");
-    let r = tether(&[
+    let log = out_dir!("processes").join("realtime.jsonl");
+    let r = tether!(&[
         "run",
         short.to_str().unwrap(),
         "--mode",
@@ -144,7 +120,7 @@ fn realtime_mode_completes_and_its_log_checks() {
     assert_eq!(s["mode"], "realtime");
     let rtf = s["rtf"].as_f64().unwrap();
     assert!(rtf > 5.0 && rtf < 10.5, "achieved rtf {rtf}");
-    let c = tether(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
 }
 
@@ -168,7 +144,7 @@ fn processes_with(needle: &str) -> Vec<u32> {
 fn a_killed_child_fails_the_run_fast_and_leaves_no_orphans() {
     let _serial = serial();
     let mission = format!("killtest-{}", std::process::id());
-    let mut run = Command::new(BIN)
+    let mut run = Command::new(bin!())
         .args([
             "run",
             "scenarios/paper.toml",
@@ -236,7 +212,7 @@ fn a_killed_child_fails_the_run_fast_and_leaves_no_orphans() {
 fn a_bad_scenario_is_a_usage_error_before_anything_starts() {
     let _serial = serial();
     let bad = scenario("bad_run", |t| t.replace("speed = 2.0", "speed = -1.0"));
-    let r = tether(&["run", bad.to_str().unwrap()]);
+    let r = tether!(&["run", bad.to_str().unwrap()]);
     assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
     assert!(stderr(&r).contains("uav.speed must be positive"));
 }
@@ -246,7 +222,7 @@ fn the_role_processes_run_by_hand_with_a_zenoh_config_file() {
     let _serial = serial();
     // What a user does across machines, here on loopback: three processes, own endpoints,
     // settings from a json5 file, the flags adding the endpoints.
-    let cfg = out_dir().join("zenoh.json5");
+    let cfg = out_dir!("processes").join("zenoh.json5");
     std::fs::write(
         &cfg,
         "{ mode: \"peer\", scouting: { multicast: { enabled: false } } }\n",
@@ -262,7 +238,7 @@ fn the_role_processes_run_by_hand_with_a_zenoh_config_file() {
     let (pw, pa, pg) = (port(), port(), port());
     let ep = |p: u16| format!("tcp/127.0.0.1:{p}");
     let mission = format!("byhand-{}", std::process::id());
-    let log = out_dir().join("byhand.jsonl");
+    let log = out_dir!("processes").join("byhand.jsonl");
     let common = |c: &mut Command| {
         c.current_dir(workspace_root()).args([
             "--mission",
@@ -271,7 +247,7 @@ fn the_role_processes_run_by_hand_with_a_zenoh_config_file() {
             cfg.to_str().unwrap(),
         ]);
     };
-    let mut world = Command::new(BIN);
+    let mut world = Command::new(bin!());
     world
         .args([
             "world",
@@ -283,10 +259,10 @@ fn the_role_processes_run_by_hand_with_a_zenoh_config_file() {
         ])
         .stdout(Stdio::piped());
     common(&mut world);
-    let mut uav = Command::new(BIN);
+    let mut uav = Command::new(bin!());
     uav.args(["agent", "uav", "--listen", &ep(pa), "--connect", &ep(pw)]);
     common(&mut uav);
-    let mut ugv = Command::new(BIN);
+    let mut ugv = Command::new(bin!());
     ugv.args([
         "agent",
         "ugv",
@@ -309,9 +285,9 @@ fn the_role_processes_run_by_hand_with_a_zenoh_config_file() {
         (w.status.code(), a.status.code(), g.status.code()),
         (Some(0), Some(0), Some(0))
     );
-    let sim = out_dir().join("byhand_sim.jsonl");
+    let sim = out_dir!("processes").join("byhand_sim.jsonl");
     assert!(
-        tether(&[
+        tether!(&[
             "sim",
             "scenarios/paper.toml",
             "--events",
@@ -326,7 +302,7 @@ fn the_role_processes_run_by_hand_with_a_zenoh_config_file() {
     );
 
     // A configuration file that cannot be read is the user's error: exit 2, naming it.
-    let o = tether(&[
+    let o = tether!(&[
         "agent",
         "uav",
         "--mission",
@@ -336,7 +312,7 @@ fn the_role_processes_run_by_hand_with_a_zenoh_config_file() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("no/such.json5"), "{}", stderr(&o));
-    let o = tether(&["agent", "ugv", "--mission", "bad/id"]);
+    let o = tether!(&["agent", "ugv", "--mission", "bad/id"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
 
@@ -354,7 +330,7 @@ fn run_realtime(name: &str, extra: &[&str]) -> (std::process::Output, String) {
         &mission,
     ];
     args.extend_from_slice(extra);
-    let o = tether(&args);
+    let o = tether!(&args);
     std::thread::sleep(Duration::from_millis(200));
     assert!(
         processes_with(&mission).is_empty(),
@@ -367,7 +343,7 @@ fn run_realtime(name: &str, extra: &[&str]) -> (std::process::Output, String) {
 #[test]
 fn a_restarted_ugv_agent_resynchronises_and_the_mission_completes() {
     let _serial = serial();
-    let log = out_dir().join("restart.jsonl");
+    let log = out_dir!("processes").join("restart.jsonl");
     let (r, _) = run_realtime(
         "restart",
         &[
@@ -389,7 +365,7 @@ fn a_restarted_ugv_agent_resynchronises_and_the_mission_completes() {
     );
     assert!(err.contains("a ugv-agent joined"), "{err}");
     assert_eq!(summary(&r)["status"], "completed");
-    let c = tether(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
     // The new agent drove: the UGV's position changes after the restart.
     let text = std::fs::read_to_string(&log).unwrap();
@@ -438,7 +414,7 @@ fn a_killed_world_makes_both_agents_exit_3_within_2_s() {
 #[test]
 fn a_killed_uav_agent_ends_the_mission_failed_naming_it() {
     let _serial = serial();
-    let log = out_dir().join("killuav.jsonl");
+    let log = out_dir!("processes").join("killuav.jsonl");
     let (r, _) = run_realtime(
         "killuav",
         &[
@@ -476,7 +452,7 @@ fn scripted_process_faults_are_checked_before_anything_starts() {
     for (args, needle) in bad {
         let mut v = vec!["run", "scenarios/paper.toml"];
         v.extend_from_slice(args);
-        let r = tether(&v);
+        let r = tether!(&v);
         assert_eq!(r.status.code(), Some(2), "{args:?}: {}", stderr(&r));
         assert!(stderr(&r).contains(needle), "{args:?}: {}", stderr(&r));
     }

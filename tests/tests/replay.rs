@@ -7,17 +7,7 @@
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use tests::{run_cli, stderr, stdout};
-
-fn tether(args: &[&str]) -> std::process::Output {
-    run_cli(env!("CARGO_BIN_EXE_tether-under-test"), args)
-}
-
-fn out_dir() -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("replay");
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use tests::{out_dir, stderr, stdout, tether};
 
 /// The browser: $TETHER_CHROMIUM, or the first of the usual names on PATH.
 fn chromium() -> Option<PathBuf> {
@@ -40,11 +30,12 @@ fn chromium() -> Option<PathBuf> {
     None
 }
 
-/// Headless Chromium with the flags the issue asks for and a fresh profile, on `url`.
+/// Headless Chromium with the flags a closed network needs (no background connections) and a
+/// fresh profile, on `url`.
 fn browse(bin: &Path, profile: &str, extra: &[&str], url: &str) -> std::process::Output {
     static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let n = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let dir = out_dir().join(format!("profile-{profile}-{}-{n}", std::process::id()));
+    let dir = out_dir!("replay").join(format!("profile-{profile}-{}-{n}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let o = Command::new(bin)
         .args([
@@ -98,9 +89,9 @@ fn selftest(bin: &Path, page: &Path) -> Value {
 #[test]
 fn the_paper_mission_replays_in_a_browser() {
     let Some(bin) = chromium() else { return };
-    let page = out_dir().join("paper.html");
-    let log = out_dir().join("paper.jsonl");
-    let o = tether(&[
+    let page = out_dir!("replay").join("paper.html");
+    let log = out_dir!("replay").join("paper.jsonl");
+    let o = tether!(&[
         "sim",
         "scenarios/paper.toml",
         "--events",
@@ -110,8 +101,8 @@ fn the_paper_mission_replays_in_a_browser() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     // `tether replay` writes the same page from the log.
-    let again = out_dir().join("paper-again.html");
-    let o = tether(&[
+    let again = out_dir!("replay").join("paper-again.html");
+    let o = tether!(&[
         "replay",
         log.to_str().unwrap(),
         "-o",
@@ -149,7 +140,7 @@ fn the_paper_mission_replays_in_a_browser() {
         - 1; // mission_start is the page's header
     assert_eq!(r["events"], kept);
 
-    let shot = out_dir().join("replay.png");
+    let shot = out_dir!("replay").join("replay.png");
     let _ = std::fs::remove_file(&shot);
     let o = browse(
         &bin,
@@ -174,9 +165,9 @@ fn the_paper_mission_replays_in_a_browser() {
 #[test]
 fn a_hundred_target_log_stays_small_and_keeps_every_event() {
     let Some(bin) = chromium() else { return };
-    let scen = tests::hundred_target_scenario(&out_dir());
-    let page = out_dir().join("hundred.html");
-    let o = tether(&[
+    let scen = tests::hundred_target_scenario(&out_dir!("replay"));
+    let page = out_dir!("replay").join("hundred.html");
+    let o = tether!(&[
         "sim",
         scen.to_str().unwrap(),
         "--html",
@@ -197,10 +188,10 @@ fn a_hundred_target_log_stays_small_and_keeps_every_event() {
 
 #[test]
 fn replay_refuses_what_is_not_a_mission_log() {
-    let bad = out_dir().join("bad.jsonl");
+    let bad = out_dir!("replay").join("bad.jsonl");
     std::fs::write(&bad, "{\"t\":0.0,\"kind\":\"refuel_done\"}\n").unwrap();
-    let html = out_dir().join("never.html");
-    let o = tether(&[
+    let html = out_dir!("replay").join("never.html");
+    let o = tether!(&[
         "replay",
         bad.to_str().unwrap(),
         "-o",

@@ -1,24 +1,7 @@
 //! `tether sim` and `tether check` as a user runs them.
 
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use tests::{run_cli, stderr, stdout, workspace_root};
-
-fn tether(args: &[&str]) -> std::process::Output {
-    run_cli(env!("CARGO_BIN_EXE_tether-under-test"), args)
-}
-
-fn out_dir() -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("sim_cli");
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// The last stdout line as JSON.
-fn summary(o: &std::process::Output) -> Value {
-    let text = stdout(o);
-    serde_json::from_str(text.lines().last().expect("a summary line")).expect("JSON summary")
-}
+use tests::{out_dir, stderr, stdout, summary, tether, workspace_root};
 
 const KEYS: [&str; 19] = [
     "status",
@@ -44,8 +27,8 @@ const KEYS: [&str; 19] = [
 
 #[test]
 fn the_paper_mission_completes_with_replanning_and_passes_the_checker() {
-    let log = out_dir().join("paper.jsonl");
-    let o = tether(&[
+    let log = out_dir!("sim_cli").join("paper.jsonl");
+    let o = tether!(&[
         "sim",
         "scenarios/paper.toml",
         "--events",
@@ -65,16 +48,19 @@ fn the_paper_mission_completes_with_replanning_and_passes_the_checker() {
     );
     let text = std::fs::read_to_string(&log).unwrap();
     assert!(text.lines().any(|l| l.contains(r#""reason":"backtrack""#)));
-    let c = tether(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}{}", stdout(&c), stderr(&c));
     assert!(stdout(&c).contains("check: ok"), "{}", stdout(&c));
 }
 
 #[test]
 fn same_seed_same_log_byte_for_byte() {
-    let (a, b) = (out_dir().join("det_a.jsonl"), out_dir().join("det_b.jsonl"));
+    let (a, b) = (
+        out_dir!("sim_cli").join("det_a.jsonl"),
+        out_dir!("sim_cli").join("det_b.jsonl"),
+    );
     for p in [&a, &b] {
-        let o = tether(&[
+        let o = tether!(&[
             "sim",
             "scenarios/paper.toml",
             "--seed",
@@ -92,9 +78,9 @@ fn halving_dt_changes_mission_time_by_well_under_one_percent() {
     let text = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
     let mut times = Vec::new();
     for dt in ["0.05", "0.025"] {
-        let p = out_dir().join(format!("dt_{dt}.toml"));
+        let p = out_dir!("sim_cli").join(format!("dt_{dt}.toml"));
         std::fs::write(&p, text.replace("dt = 0.05", &format!("dt = {dt}"))).unwrap();
-        let o = tether(&["sim", p.to_str().unwrap()]);
+        let o = tether!(&["sim", p.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
         times.push(summary(&o)["mission_time"].as_f64().unwrap());
     }
@@ -115,10 +101,10 @@ fn a_partial_mission_exits_1_and_its_log_still_checks() {
         "model = \"uniform\"\nmin = 2.0\nmax = 12.0",
         "model = \"fixed\"\nvalues = [2.0, 2.0, 80.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0]",
     );
-    let p = out_dir().join("partial.toml");
+    let p = out_dir!("sim_cli").join("partial.toml");
     std::fs::write(&p, body).unwrap();
-    let log = out_dir().join("partial.jsonl");
-    let o = tether(&[
+    let log = out_dir!("sim_cli").join("partial.jsonl");
+    let o = tether!(&[
         "sim",
         p.to_str().unwrap(),
         "--events",
@@ -128,15 +114,15 @@ fn a_partial_mission_exits_1_and_its_log_still_checks() {
     let s = summary(&o);
     assert_eq!(s["status"], "partial");
     assert_eq!(s["unserviceable"], 1);
-    let c = tether(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
 }
 
 #[test]
 fn check_rejects_a_tampered_log_and_garbage() {
-    let log = out_dir().join("tamper_src.jsonl");
+    let log = out_dir!("sim_cli").join("tamper_src.jsonl");
     assert!(
-        tether(&[
+        tether!(&[
             "sim",
             "scenarios/paper.toml",
             "--events",
@@ -158,15 +144,15 @@ fn check_rejects_a_tampered_log_and_garbage() {
     let mut v: Value = serde_json::from_str(&lines[i]).unwrap();
     v["x"] = serde_json::json!(v["x"].as_f64().unwrap() + 5.0);
     lines[i] = v.to_string();
-    let bad = out_dir().join("tampered.jsonl");
+    let bad = out_dir!("sim_cli").join("tampered.jsonl");
     std::fs::write(&bad, lines.join("\n")).unwrap();
-    let c = tether(&["check", bad.to_str().unwrap()]);
+    let c = tether!(&["check", bad.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(1));
     assert!(stdout(&c).contains("VIOLATION ugv_speed"), "{}", stdout(&c));
 
-    let junk = out_dir().join("junk.jsonl");
+    let junk = out_dir!("sim_cli").join("junk.jsonl");
     std::fs::write(&junk, "{\"t\":0.0,\"kind\":\"mission_start\"}\nnot json\n").unwrap();
-    let c = tether(&["check", junk.to_str().unwrap()]);
+    let c = tether!(&["check", junk.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(2));
     assert!(stderr(&c).contains("line 1"), "{}", stderr(&c));
 }
@@ -174,9 +160,9 @@ fn check_rejects_a_tampered_log_and_garbage() {
 #[test]
 fn a_ugv_too_slow_to_turn_is_an_input_error() {
     let text = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
-    let p = out_dir().join("slow_turn.toml");
+    let p = out_dir!("sim_cli").join("slow_turn.toml");
     std::fs::write(&p, text.replace("turn_rate = 0.4", "turn_rate = 0.05")).unwrap();
-    let o = tether(&["sim", p.to_str().unwrap()]);
+    let o = tether!(&["sim", p.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("quarter turn"), "{}", stderr(&o));
 }

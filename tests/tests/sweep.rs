@@ -3,11 +3,7 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use tests::{run_cli, stderr, stdout};
-
-fn tether(args: &[&str]) -> std::process::Output {
-    run_cli(env!("CARGO_BIN_EXE_tether-under-test"), args)
-}
+use tests::{stderr, stdout, tether};
 
 fn dir(name: &str) -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -48,7 +44,7 @@ fn sweep(out: &Path, extra: &[&str]) -> std::process::Output {
     args.extend(GRID);
     args.extend(extra);
     args.extend(["--out", out.to_str().unwrap()]);
-    let o = tether(&args);
+    let o = tether!(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     o
 }
@@ -191,7 +187,7 @@ fn threads_do_not_change_a_byte_and_shards_merge_into_the_same_files() {
         })
         .collect();
     let merged = dir("merged");
-    let o = tether(&[
+    let o = tether!(&[
         "sweep",
         "--merge",
         shards[2].to_str().unwrap(),
@@ -209,7 +205,7 @@ fn threads_do_not_change_a_byte_and_shards_merge_into_the_same_files() {
         );
     }
     // A missing shard is refused, naming what is there.
-    let o = tether(&[
+    let o = tether!(&[
         "sweep",
         "--merge",
         shards[0].to_str().unwrap(),
@@ -220,7 +216,7 @@ fn threads_do_not_change_a_byte_and_shards_merge_into_the_same_files() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("1/3, 2/3"), "{}", stderr(&o));
     // Grid flags make no sense with --merge.
-    let o = tether(&[
+    let o = tether!(&[
         "sweep",
         "--merge",
         shards[0].to_str().unwrap(),
@@ -242,7 +238,7 @@ fn each_row_is_what_tether_sim_gives() {
             "t{}-c{}-r{}-s{}-{}.toml",
             r["targets"], r["capacity"], r["ratio"], r["cost_scale"], r["seed_index"]
         ));
-        let o = tether(&["sim", file.to_str().unwrap(), "--policy", &r["policy"]]);
+        let o = tether!(&["sim", file.to_str().unwrap(), "--policy", &r["policy"]]);
         let s: serde_json::Value =
             serde_json::from_str(stdout(&o).lines().last().unwrap()).unwrap();
         for key in [
@@ -290,7 +286,7 @@ fn bad_flags_are_usage_errors_naming_the_flag() {
         (vec!["sweep", "--shard", "4/3"], "--shard"),
         (vec!["sweep", "--dt", "0"], "--dt"),
     ] {
-        let o = tether(&args);
+        let o = tether!(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
     }

@@ -6,9 +6,7 @@
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use tests::{Host, Mission, free_port, run_cli, stdout};
-
-const BIN: &str = env!("CARGO_BIN_EXE_tether-under-test");
+use tests::{Host, Mission, bin, free_port, run_cli, stdout};
 
 fn dir() -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("tls");
@@ -180,7 +178,7 @@ fn a_mission_over_mutual_tls_completes_and_intruders_get_nothing_in() {
 
     // Each process gets its own config (its own certificate).
     let spawn = |i: usize, args: Vec<String>| {
-        let mut c = std::process::Command::new(BIN);
+        let mut c = std::process::Command::new(bin!());
         c.args(args)
             .args([
                 "--mission",
@@ -289,7 +287,7 @@ fn a_mission_over_mutual_tls_completes_and_intruders_get_nothing_in() {
     );
     let sim = dir().join("tls-sim.jsonl");
     let o = run_cli(
-        BIN,
+        bin!(),
         &[
             "sim",
             sc.to_str().unwrap(),

@@ -125,11 +125,6 @@ impl FaultArgs {
                 ));
             }
             let (from, to) = range("--fault-outage", span)?;
-            if !(from.is_finite() && to.is_finite() && 0.0 <= from && from < to) {
-                return Err(format!(
-                    "--fault-outage {o:?}: FROM..TO must be sim seconds with 0 <= FROM < TO"
-                ));
-            }
             for link in links {
                 f.outages.push(Outage { link, from, to });
             }
@@ -137,14 +132,7 @@ impl FaultArgs {
         if let Some(s) = self.fault_seed {
             f.seed = Some(s);
         }
-        f.check().map_err(|e| e.0.replace("faults.", "fault "))?;
-        if f.reorder > 0.0 && f.reorder_delay == 0.0 {
-            return Err(
-                "--fault-reorder needs --fault-reorder-delay > 0 (how long a message is held back)"
-                    .into(),
-            );
-        }
-        Ok(())
+        f.check().map_err(|e| e.for_flags())
     }
 
     /// The same flags as arguments, to hand to a child process.
@@ -231,7 +219,7 @@ mod tests {
     #[test]
     fn bad_values_name_the_flag() {
         let bad = [
-            (vec!["--fault-drop", "1.5"], "fault drop"),
+            (vec!["--fault-drop", "1.5"], "--fault-drop"),
             (vec!["--fault-delay", "x"], "--fault-delay"),
             (vec!["--fault-links", "radi0"], "--fault-links"),
             (vec!["--fault-outage", "uav_to_ugv"], "--fault-outage"),

@@ -491,13 +491,8 @@ fn read_faults(cx: &Ctx<'_>, raw: &Spanned<RawFaults>) -> Result<FaultProfile, S
             RawDelay::Fixed(x) => (*x, *x),
             RawDelay::Range([a, b]) => (*a, *b),
         };
-        if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
-            return Err(cx.err(
-                Some(d.span()),
-                format!("faults.delay must be seconds >= 0, or [min, max] with 0 <= min <= max; got [{lo}, {hi}]"),
-            ));
-        }
         (p.delay_min, p.delay_max) = (lo, hi);
+        p.check().map_err(|e| cx.err(Some(d.span()), e.0))?;
     }
     if let Some(v) = &f.drop {
         p.drop = probability(cx, "faults.drop", v)?;
@@ -512,13 +507,6 @@ fn read_faults(cx: &Ctx<'_>, raw: &Spanned<RawFaults>) -> Result<FaultProfile, S
     if let Some(v) = &f.reorder_delay {
         p.reorder_delay = cx.non_negative("faults.reorder_delay", v)?;
     }
-    if p.reorder > 0.0 && p.reorder_delay == 0.0 {
-        let at = f.reorder.as_ref().map(|r| r.span());
-        return Err(cx.err(
-            at,
-            "faults.reorder needs faults.reorder_delay > 0 (how long a message is held back)",
-        ));
-    }
     p.seed = f.seed;
     for o in f.outage.iter().flatten() {
         let r = o.get_ref();
@@ -532,15 +520,10 @@ fn read_faults(cx: &Ctx<'_>, raw: &Spanned<RawFaults>) -> Result<FaultProfile, S
             }
             Err(e) => return Err(cx.err(Some(r.link.span()), format!("faults.outage: {e}"))),
         };
-        let from = cx.non_negative("faults.outage.from", &r.from)?;
+        let from = cx.finite("faults.outage.from", &r.from)?;
         let to = cx.finite("faults.outage.to", &r.to)?;
-        if to <= from {
-            return Err(cx.err(
-                Some(r.to.span()),
-                format!("faults.outage.to ({to} s) must be after from ({from} s)"),
-            ));
-        }
         p.outages.push(Outage { link, from, to });
+        p.check().map_err(|e| cx.err(Some(o.span()), e.0))?;
     }
     p.check().map_err(|e| cx.err(Some(raw.span()), e.0))?;
     Ok(p)
@@ -734,7 +717,7 @@ max_time = 3600.0
     }
 
     #[test]
-    fn the_issue_example_parses() {
+    fn the_documented_example_parses() {
         let s = parse(EXAMPLE).unwrap();
         assert_eq!(s.name, "paper");
         assert_eq!(s.params.targets.len(), 2);

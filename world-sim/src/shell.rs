@@ -303,11 +303,25 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     } else {
         exit::MISSION
     };
-    let [a, b] = io.finish(&driver, code).await;
-    // Frames rejected anywhere in the mission: the world's and what the agents report.
-    let mine = bus.rejects();
+    let acks = io.finish(&driver, code).await;
+    let line = summary_line(summary, args.net.mode, bus.rejects(), acks, wall);
+    println!("{line}");
+    bus.close().await;
+    protocol::shell::report_rss("world-sim");
+    code
+}
+
+/// The summary line of a process run: the frames rejected anywhere in the mission (the
+/// world's and what the agents acknowledged with), the mode, and the real-time factor reached.
+fn summary_line(
+    summary: crate::Summary,
+    mode: Mode,
+    mine: RejectCounts,
+    [uav, ugv]: [Option<RejectCounts>; 2],
+    wall: f64,
+) -> SummaryLine {
     let mut all = mine;
-    for r in [a, b].iter().flatten() {
+    for r in [uav, ugv].iter().flatten() {
         all.add(r);
     }
     let rtf = if wall > 0.0 {
@@ -315,21 +329,17 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     } else {
         0.0
     };
-    let line = SummaryLine {
+    SummaryLine {
         rejected: all,
         rejected_by: Some(RejectedBy {
             world: mine,
-            uav: a,
-            ugv: b,
+            uav,
+            ugv,
         }),
-        mode: Some(args.net.mode),
+        mode: Some(mode),
         rtf: Some(rtf),
         ..SummaryLine::new(summary, wall * 1e3)
-    };
-    println!("{line}");
-    bus.close().await;
-    protocol::shell::report_rss("world-sim");
-    code
+    }
 }
 
 /// The world's sink in a process: the log (file or nothing) and, while watched, telemetry.

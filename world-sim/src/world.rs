@@ -31,6 +31,30 @@ use protocol::{
 /// m: the UAV processes a target only when it is on it (the world snaps it onto waypoints).
 const ON_TARGET_M: f64 = 1e-6;
 
+/// What the UAV does over one tick, as the world judges its command.
+#[derive(Debug, Clone, Copy)]
+struct TickMode {
+    /// It lands on the UGV now.
+    landing: bool,
+    /// The target it processes this tick.
+    process: Option<usize>,
+    /// Landed over the tick (stays landed, or lands now).
+    landed_now: bool,
+}
+
+impl TickMode {
+    /// The mode the state line shows for the tick.
+    fn logged(self) -> UavMode {
+        if self.landed_now {
+            UavMode::Landed
+        } else if self.process.is_some() {
+            UavMode::Processing
+        } else {
+            UavMode::Flying
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 struct MissionEnd {
     status: MissionStatus,
@@ -191,13 +215,44 @@ impl World {
             return true;
         }
         let t = self.clock.now();
-        let (uav_limits, ugv_limits) = (self.params.uav, self.params.ugv);
-
         // 1. The UAV's mode for this tick.
-        let was_landed = self.uav.landed;
+        let mode = self.uav_mode(uav_cmd.action);
+        // 2. State lines for t_n.
+        if sink.wants_states() {
+            self.emit_states(t, mode.logged(), sink);
+        }
+        // 3. Faults, planner events, then the world's events at t_n.
+        self.counters.faults_injected += faults.len() as u64;
+        for &f in faults {
+            sink.emit(t, Event::from(f));
+        }
+        for e in &uav_cmd.events {
+            self.log_planner_event(e, sink);
+        }
+        if self.end.is_some() {
+            return true;
+        }
+        self.settle_processing(uav_cmd.action, mode.process, sink);
+        if mode.landing {
+            if self.land(sink) {
+                return true;
+            }
+        } else if !mode.landed_now {
+            self.uav.landed = false;
+        }
+        // 4. Physics over [t_n, t_(n+1)].
+        if self.uav.landed {
+            self.refuel_tick(sink)
+        } else {
+            self.fly_tick(uav_cmd.action, ugv_cmd, mode.process, sink)
+        }
+    }
+
+    /// What the UAV's command means for this tick, given where it is.
+    fn uav_mode(&mut self, action: UavAction) -> TickMode {
         let mut landing = false;
-        let mut process_target = None;
-        match uav_cmd.action {
+        let mut process = None;
+        match action {
             UavAction::Land => {
                 if !self.uav.landed {
                     let gap = (self.uav.position - self.ugv.pose.position).norm();
@@ -212,126 +267,128 @@ impl World {
                     && self.targets.state(target) != TargetState::Done
                     && (self.uav.position - self.params.targets[target]).norm() <= ON_TARGET_M;
                 if valid {
-                    process_target = Some(target);
+                    process = Some(target);
                 } else {
                     self.counters.rejected_commands += 1;
                 }
             }
             UavAction::Fly { .. } => {}
         }
-        let stays_landed = was_landed && matches!(uav_cmd.action, UavAction::Land);
-        let landed_now = stays_landed || landing;
-        let mode = if landed_now {
-            UavMode::Landed
-        } else if process_target.is_some() {
-            UavMode::Processing
-        } else {
-            UavMode::Flying
-        };
+        let stays_landed = self.uav.landed && matches!(action, UavAction::Land);
+        TickMode {
+            landing,
+            process,
+            landed_now: stays_landed || landing,
+        }
+    }
 
-        // 2. State lines for t_n.
-        if sink.wants_states() {
-            self.emit_states(t, mode, sink);
-        }
-
-        // 3. Faults, planner events, then the world's events at t_n.
-        self.counters.faults_injected += faults.len() as u64;
-        for &f in faults {
-            sink.emit(t, Event::from(f));
-        }
-        for e in &uav_cmd.events {
-            self.log_planner_event(e, sink);
-        }
-        if self.end.is_some() {
-            return true;
-        }
+    /// Abandonment of the target processed last tick, the start of a new one, and forgetting a
+    /// finished target once the UAV's command shows it heard.
+    fn settle_processing(
+        &mut self,
+        action: UavAction,
+        process: Option<usize>,
+        sink: &mut dyn EventSink,
+    ) {
+        let t = self.clock.now();
         if let Some(prev) = self.processing
-            && process_target != Some(prev)
+            && process != Some(prev)
             && self.targets.state(prev) == TargetState::Processing
         {
             self.targets.abandon(prev);
             self.counters.abandoned += 1;
             sink.emit(t, Event::ProcessingAbandoned { target: prev });
         }
-        if let Some(tg) = process_target
+        if let Some(tg) = process
             && self.targets.begin(tg)
         {
             sink.emit(t, Event::ProcessingStart { target: tg });
         }
-        self.processing = process_target;
-        if !matches!(uav_cmd.action, UavAction::Process { target } if self.just_done == Some(target))
-        {
+        self.processing = process;
+        if !matches!(action, UavAction::Process { target } if self.just_done == Some(target)) {
             self.just_done = None;
         }
-        if landing {
-            self.uav.landed = true;
-            self.refuel_left = self.clock.ticks_for(self.params.uav.refuel_time);
-            let at = self.uav.position;
-            if let Some(v) =
-                judge::on_landing(&self.params, at, self.ugv.pose.position, &self.targets)
-            {
-                self.finish(t, v, sink);
-                return true;
-            }
-            self.counters.rendezvous += 1;
-            sink.emit(t, Event::RefuelStart { x: at.x, y: at.y });
+    }
+
+    /// The UAV lands on the UGV now; returns true when that ends the mission (home).
+    fn land(&mut self, sink: &mut dyn EventSink) -> bool {
+        let t = self.clock.now();
+        self.uav.landed = true;
+        self.refuel_left = self.clock.ticks_for(self.params.uav.refuel_time);
+        let at = self.uav.position;
+        if let Some(v) = judge::on_landing(&self.params, at, self.ugv.pose.position, &self.targets)
+        {
+            self.finish(t, v, sink);
+            return true;
+        }
+        self.counters.rendezvous += 1;
+        sink.emit(t, Event::RefuelStart { x: at.x, y: at.y });
+        if self.refuel_left == 0 {
+            self.uav.fuel = self.params.uav.fuel_capacity;
+            sink.emit(t, Event::RefuelDone);
+        }
+        false
+    }
+
+    /// A tick landed: refuelling goes on (the UGV is held still under the UAV; in the landing
+    /// tick it could not know yet).
+    fn refuel_tick(&mut self, sink: &mut dyn EventSink) -> bool {
+        if self.refuel_left > 0 {
+            self.refuel_left -= 1;
             if self.refuel_left == 0 {
                 self.uav.fuel = self.params.uav.fuel_capacity;
-                sink.emit(t, Event::RefuelDone);
-            }
-        } else if !landed_now {
-            self.uav.landed = false;
-        }
-
-        // 4. Physics over [t_n, t_(n+1)].
-        let dt = self.clock.dt;
-        if self.uav.landed {
-            // The UGV is held still under the UAV; in the landing tick it could not know yet.
-            if self.refuel_left > 0 {
-                self.refuel_left -= 1;
-                if self.refuel_left == 0 {
-                    self.uav.fuel = self.params.uav.fuel_capacity;
-                    self.clock.tick += 1;
-                    sink.emit(self.clock.now(), Event::RefuelDone);
-                    return self.after_tick(sink);
-                }
-            }
-        } else {
-            if let UavAction::Fly { to } = uav_cmd.action {
-                self.counters.uav_distance += self.uav.fly_toward(&uav_limits, to, dt);
-            }
-            let (driven, clamped) = self
-                .ugv
-                .apply(&ugv_limits, ugv_cmd.rotate, ugv_cmd.drive, dt);
-            self.counters.ugv_distance += driven;
-            self.counters.rejected_commands += clamped as u64;
-            let alive = self.uav.burn(&uav_limits, dt);
-            self.counters.min_fuel = self.counters.min_fuel.min(self.uav.fuel);
-            if let Some(tg) = process_target
-                && self.targets.work(tg, uav_limits.burn_rate() * dt)
-            {
-                self.processing = None;
-                self.just_done = Some(tg);
-                sink.emit(
-                    self.clock.at(self.clock.tick + 1),
-                    Event::ProcessingDone {
-                        target: tg,
-                        cost: self.targets.costs()[tg],
-                    },
-                );
-            }
-            if !alive {
                 self.clock.tick += 1;
-                self.counters.fuel_depletions += 1;
-                let now = self.clock.now();
-                if sink.wants_states() {
-                    self.emit_states(now, UavMode::Flying, sink);
-                }
-                self.finish(now, judge::depletion(self.uav.position), sink);
-                return true;
+                sink.emit(self.clock.now(), Event::RefuelDone);
+                return self.after_tick(sink);
             }
         }
         self.clock.tick += 1;
+        self.after_tick(sink)
+    }
+
+    /// A tick airborne: both vehicles move, the UAV burns and processes; running dry ends it.
+    fn fly_tick(
+        &mut self,
+        action: UavAction,
+        ugv_cmd: &UgvCommand,
+        process: Option<usize>,
+        sink: &mut dyn EventSink,
+    ) -> bool {
+        let dt = self.clock.dt;
+        let (uav_limits, ugv_limits) = (self.params.uav, self.params.ugv);
+        if let UavAction::Fly { to } = action {
+            self.counters.uav_distance += self.uav.fly_toward(&uav_limits, to, dt);
+        }
+        let (driven, clamped) = self
+            .ugv
+            .apply(&ugv_limits, ugv_cmd.rotate, ugv_cmd.drive, dt);
+        self.counters.ugv_distance += driven;
+        self.counters.rejected_commands += clamped as u64;
+        let alive = self.uav.burn(&uav_limits, dt);
+        self.counters.min_fuel = self.counters.min_fuel.min(self.uav.fuel);
+        if let Some(tg) = process
+            && self.targets.work(tg, uav_limits.burn_rate() * dt)
+        {
+            self.processing = None;
+            self.just_done = Some(tg);
+            sink.emit(
+                self.clock.at(self.clock.tick + 1),
+                Event::ProcessingDone {
+                    target: tg,
+                    cost: self.targets.costs()[tg],
+                },
+            );
+        }
+        self.clock.tick += 1;
+        if !alive {
+            self.counters.fuel_depletions += 1;
+            let now = self.clock.now();
+            if sink.wants_states() {
+                self.emit_states(now, UavMode::Flying, sink);
+            }
+            self.finish(now, judge::depletion(self.uav.position), sink);
+            return true;
+        }
         self.after_tick(sink)
     }
 

@@ -108,11 +108,11 @@ fn a_site_never_acknowledged_falls_back_to_the_ugv_after_the_deadline() {
 #[test]
 fn late_acknowledgements_teach_the_planner_the_link_delay() {
     let mut p = planner(0.0);
-    assert_eq!(p.site_ticks, 0);
+    assert_eq!(p.link.site_ticks(), 0);
     // The UGV reports the first site 30 ticks after it was published.
     fly(&mut p, 60, |n| if n >= 31 { 1 } else { 0 });
-    assert_eq!(p.site_ticks, 30);
-    assert_eq!(p.status_ticks, 0);
+    assert_eq!(p.link.site_ticks(), 30);
+    assert_eq!(p.link.status_ticks, 0);
 }
 
 #[test]
