@@ -1,7 +1,7 @@
 //! [`UavAgent`] as the agent driver sees it (`protocol::driver::Agent`): the world's
 //! observations in, site updates to the UGV and the command to the world out.
 
-use crate::UavAgent;
+use crate::agent::UavAgent;
 use planner_core::online::UavAction;
 use planner_core::{Plan, PlanError};
 use protocol::driver::Agent;

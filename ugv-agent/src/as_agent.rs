@@ -1,7 +1,7 @@
 //! [`UgvAgent`] as the agent driver sees it (`protocol::driver::Agent`): the world's
 //! observations and the UAV's sites in, status reports and the command out.
 
-use crate::UgvAgent;
+use crate::agent::UgvAgent;
 use protocol::driver::Agent;
 use protocol::faults::Link;
 use protocol::wire::{FromUgv, SpecMsg, ToUgv};

@@ -1,6 +1,6 @@
 //! The UGV's process: [`UgvCore`] behind the shared agent loop of `protocol::shell`.
 
-use crate::UgvCore;
+use crate::as_agent::UgvCore;
 
 /// Runs the UGV process; returns the exit code.
 pub async fn run_role(args: protocol::cli::AgentArgs) -> u8 {

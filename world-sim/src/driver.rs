@@ -12,8 +12,11 @@
 //! vehicle without a new command keeps its last; a lost UGV agent's vehicle holds still until a
 //! new one joins.
 
+use crate::clock::Clock;
+use crate::scenario::Scenario;
 use crate::sink::EventSink;
-use crate::{Clock, Scenario, Summary, World};
+use crate::stats::Summary;
+use crate::world::World;
 use planner_core::online::UavAction;
 use protocol::links::WorldLinks;
 use protocol::wire::{FromUav, FromUgv, Mode, SpecMsg, ToUav, ToUgv, spec_hash};

@@ -3,7 +3,7 @@
 //! the same everywhere. `tether run` hands them on to the world, which gives the agents the
 //! resulting fault model with the mission spec.
 
-use crate::Scenario;
+use crate::scenario::Scenario;
 use clap::Args;
 use protocol::faults::{FaultProfile, Link, Outage};
 

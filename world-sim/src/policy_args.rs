@@ -3,7 +3,7 @@
 //! world process. `tether run` hands them on to the world, which gives the agents the result
 //! with the mission spec.
 
-use crate::Scenario;
+use crate::scenario::Scenario;
 use clap::Args;
 use planner_core::Policy;
 

@@ -3,9 +3,14 @@
 //! wall clock in real time (scaled by `--rtf`), writes the log and prints the summary; the
 //! driver decides what each tick waits for and what a missing command means.
 
+use crate::driver::{WorldDriver, WorldOut};
+use crate::fault_args::FaultArgs;
+use crate::policy_args::PolicyArgs;
+use crate::scenario::Scenario;
 use crate::sink::{EventSink, JsonlSink, NullSink};
-use crate::{MissionStatus, RejectedBy, Scenario, SummaryLine, WorldDriver, WorldOut};
+use crate::stats::{RejectedBy, Summary, SummaryLine};
 use clap::Args;
+use protocol::MissionStatus;
 use protocol::bus::{Bus, BusError, JSON, ObserverPub, Pub};
 use protocol::cli::NetArgs;
 use protocol::codec::{Header, RejectCounts};
@@ -38,9 +43,9 @@ pub struct WorldArgs {
     #[arg(long, default_value_t = 1.0)]
     pub rtf: f64,
     #[command(flatten)]
-    pub faults: crate::FaultArgs,
+    pub faults: FaultArgs,
     #[command(flatten)]
-    pub policy: crate::PolicyArgs,
+    pub policy: PolicyArgs,
     /// Seconds to wait for the agents to appear.
     #[arg(long, default_value_t = 30.0)]
     pub join_timeout: f64,
@@ -314,7 +319,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
 /// The summary line of a process run: the frames rejected anywhere in the mission (the
 /// world's and what the agents acknowledged with), the mode, and the real-time factor reached.
 fn summary_line(
-    summary: crate::Summary,
+    summary: Summary,
     mode: Mode,
     mine: RejectCounts,
     [uav, ugv]: [Option<RejectCounts>; 2],
