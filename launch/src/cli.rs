@@ -183,10 +183,12 @@ pub struct SweepArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Fly only the K-th of N shares of the runs (K/N, 1-based); writes runs.csv only.
+    /// Fly only the K-th of N shares of the runs: K/N (1-based), or `slurm` for this task's
+    /// share of a Slurm job array; writes study.json and runs.csv only.
     #[arg(long, value_name = "K/N", conflicts_with = "merge")]
     pub shard: Option<String>,
-    /// Combine shard outputs (folders or runs.csv files) into the files one run writes.
+    /// Combine shard folders (each with its study.json and runs.csv) into the files one run
+    /// writes.
     #[arg(long, value_name = "DIR", num_args = 1..)]
     pub merge: Vec<PathBuf>,
     /// Also write each mission's scenario file here (fly one with tether sim FILE --policy P).

@@ -1,5 +1,6 @@
 //! `tether sweep` as a user runs it: the files, their contracts, reproducibility across
-//! threads, shards merged byte for byte, rows equal to `tether sim`, and bad flags.
+//! threads, shards merged byte for byte, interrupted studies resumed to the same bytes, rows
+//! equal to `tether sim`, the CSVs read by pandas with its defaults, and bad flags.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -29,7 +30,8 @@ const GRID: [&str; 10] = [
 ];
 
 /// Everything a whole study writes.
-const FILES: [&str; 7] = [
+const FILES: [&str; 8] = [
+    "study.json",
     "runs.csv",
     "summary.csv",
     "paired.csv",
@@ -49,10 +51,10 @@ fn sweep(out: &Path, extra: &[&str]) -> std::process::Output {
     o
 }
 
-/// runs.csv as rows of column -> value (comment lines dropped).
+/// runs.csv as rows of column -> value.
 fn rows(path: &Path) -> Vec<HashMap<String, String>> {
     let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let mut lines = text.lines();
     let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
     lines
         .map(|l| {
@@ -98,12 +100,22 @@ fn a_small_study_writes_every_file_and_compares_the_policies() {
         let p = out.join(f);
         let body = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{f}: {e}"));
         if f.ends_with(".csv") {
-            assert!(body.starts_with("# tether sweep"), "{f}");
-            assert!(body.contains("\n# dt: 0.1 s\n"), "{f}");
+            // The header row first: no preamble for a data tool to trip on.
+            let first = body.lines().next().unwrap();
+            assert!(body.lines().all(|l| !l.starts_with('#')), "{f}");
+            assert!(first.split(',').count() > 3, "{f}: {first}");
+        } else if f == "study.json" {
+            let v: serde_json::Value = serde_json::from_str(&body).unwrap();
+            assert_eq!(v["dt"], 0.1);
+            assert_eq!(v["shard"], serde_json::Value::Null);
+            assert_eq!(v["seeds"], 3);
+            assert_eq!(v["grid"]["targets"], serde_json::json!([5, 25]));
+            let command = v["command"].as_str().unwrap();
             assert!(
-                body.contains("\n# command: tether sweep --targets 5,25 "),
-                "{f}"
+                command.starts_with("tether sweep --targets 5,25 "),
+                "{command}"
             );
+            assert!(!body.contains("wall") && !body.contains("host"), "{body}");
         } else {
             assert!(body.starts_with("<svg"), "{f}");
             for p in ["paper", "offline", "reserve", "clairvoyant", "tether"] {
@@ -144,10 +156,8 @@ fn a_small_study_writes_every_file_and_compares_the_policies() {
     }
     // summary.csv: one row per cell and policy.
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
-    assert_eq!(
-        summary.lines().filter(|l| !l.starts_with('#')).count(),
-        1 + 8 * 5
-    );
+    assert!(summary.starts_with("targets,"), "{summary}");
+    assert_eq!(summary.lines().count(), 1 + 8 * 5);
 }
 
 #[test]
@@ -183,6 +193,8 @@ fn threads_do_not_change_a_byte_and_shards_merge_into_the_same_files() {
             );
             assert!(stdout(&o).contains(&format!("shard {k}/3")));
             assert!(!d.join("summary.csv").exists());
+            let study = std::fs::read_to_string(d.join("study.json")).unwrap();
+            assert!(study.contains(&format!("\"shard\": \"{k}/3\"")), "{study}");
             d
         })
         .collect();
@@ -224,6 +236,169 @@ fn threads_do_not_change_a_byte_and_shards_merge_into_the_same_files() {
         "5",
     ]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// A grid big enough to take a few seconds, so a study can be interrupted partway.
+const LONG: [&str; 10] = [
+    "--targets",
+    "100",
+    "--capacity",
+    "50,100",
+    "--ratio",
+    "0.2,0.4",
+    "--seeds",
+    "12",
+    "--policy",
+    "paper,tether",
+];
+
+fn long_sweep(out: &Path) -> std::process::Command {
+    let mut c = std::process::Command::new(tests::bin!());
+    c.arg("sweep")
+        .args(LONG)
+        .args(["--threads", "2", "--out", out.to_str().unwrap()])
+        .current_dir(tests::workspace_root())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+    c
+}
+
+/// Rows in the checkpoint (the header aside), 0 when there is none.
+fn checkpointed(out: &Path) -> usize {
+    std::fs::read_to_string(out.join("runs.partial.csv"))
+        .map(|t| t.lines().count().saturating_sub(1))
+        .unwrap_or(0)
+}
+
+/// Starts the long study in `out` and interrupts it with `signal` once it has flown `after`
+/// more runs than the checkpoint held.
+fn interrupt(out: &Path, signal: &str, after: usize) {
+    let before = checkpointed(out);
+    let mut child = long_sweep(out).spawn().unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while checkpointed(out) < before + after {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before the interruption"
+        );
+        assert!(std::time::Instant::now() < deadline, "no progress in 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let _ = std::process::Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status();
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "{signal} did not stop it: {status}");
+}
+
+#[test]
+fn an_interrupted_study_resumes_to_the_bytes_of_an_uninterrupted_one() {
+    let whole = dir("resume_whole");
+    assert!(long_sweep(&whole).status().unwrap().success());
+    let cut = dir("resume_cut");
+    interrupt(&cut, "-KILL", 10);
+    let kept = checkpointed(&cut);
+    interrupt(&cut, "-TERM", 10);
+    assert!(
+        checkpointed(&cut) >= kept + 10,
+        "the second run kept the first's rows"
+    );
+    let o = std::process::Command::new(tests::bin!())
+        .arg("sweep")
+        .args(LONG)
+        .args(["--threads", "2", "--out", cut.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("resuming"), "{}", stdout(&o));
+    for f in FILES {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(cut.join(f)).unwrap(),
+            "{f}: the resumed study differs from an uninterrupted one"
+        );
+    }
+    assert!(
+        !cut.join("runs.partial.csv").exists(),
+        "the checkpoint is removed at the end"
+    );
+}
+
+#[test]
+fn another_studys_folder_and_old_shards_are_refused() {
+    let out = dir("another");
+    sweep(&out, &["--policy", "paper"]);
+    let mut args = vec!["sweep"];
+    args.extend(GRID);
+    args.extend(["--policy", "tether", "--out", out.to_str().unwrap()]);
+    let o = tether!(&args);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("another study"), "{}", stderr(&o));
+    // A shard from a version that wrote a `#` preamble.
+    let old = dir("old_shard");
+    std::fs::write(
+        old.join("runs.csv"),
+        "# tether sweep runs, version 0.1.0\n# dt: 0.1 s\nrun,targets\n",
+    )
+    .unwrap();
+    let o = tether!(&[
+        "sweep",
+        "--merge",
+        old.to_str().unwrap(),
+        "--out",
+        dir("old_merged").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("preamble"), "{}", stderr(&o));
+    // Files of a study without its study.json are not mixed with a new one either.
+    let o = tether!(&["sweep", "--targets", "5", "--out", old.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("without a study.json"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// pandas reads every CSV with its defaults: the header row is the first, the types are
+/// numbers where they should be. Needs Python's pandas (`TETHER_REQUIRE_PANDAS=1` in CI).
+#[test]
+fn pandas_reads_the_files_with_its_defaults() {
+    let have = std::process::Command::new("python3")
+        .args(["-c", "import pandas"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !have {
+        assert_ne!(
+            std::env::var("TETHER_REQUIRE_PANDAS").as_deref(),
+            Ok("1"),
+            "pandas is required (TETHER_REQUIRE_PANDAS=1) but python3 cannot import it"
+        );
+        eprintln!("SKIPPED: python3 cannot import pandas");
+        return;
+    }
+    let out = dir("pandas");
+    sweep(&out, &["--policy", "paper,tether"]);
+    let script = r#"
+import sys, pandas as pd
+d = sys.argv[1]
+runs = pd.read_csv(d + "/runs.csv")
+assert len(runs) == 48, len(runs)
+assert runs["mission_time"].dtype.kind == "f", runs.dtypes
+assert runs["targets"].dtype.kind == "i", runs.dtypes
+assert set(runs["policy"]) == {"paper", "tether"}
+summary = pd.read_csv(d + "/summary.csv")
+assert len(summary) == 16 and summary["mission_time_mean"].dtype.kind == "f", summary.dtypes
+paired = pd.read_csv(d + "/paired.csv")
+assert list(paired.columns)[0] == "policy" and len(paired) > 0, paired
+print("pandas ok", len(runs), len(summary), len(paired))
+"#;
+    let o = std::process::Command::new("python3")
+        .args(["-c", script, out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).starts_with("pandas ok"), "{}", stdout(&o));
 }
 
 #[test]
@@ -284,6 +459,7 @@ fn bad_flags_are_usage_errors_naming_the_flag() {
         (vec!["sweep", "--policy", "paper,greedy"], "unknown policy"),
         (vec!["sweep", "--seeds", "0"], "--seeds"),
         (vec!["sweep", "--shard", "4/3"], "--shard"),
+        (vec!["sweep", "--shard", "slurm"], "SLURM_ARRAY_TASK_ID"),
         (vec!["sweep", "--dt", "0"], "--dt"),
     ] {
         let o = tether!(&args);

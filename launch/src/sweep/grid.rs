@@ -136,6 +136,49 @@ impl Shard {
         mission % self.n as usize == (self.k - 1) as usize
     }
 
+    /// `--shard slurm`: this task's share of a Slurm job array, from the variables Slurm sets
+    /// in every array task (`get` reads the environment). Task ids may start anywhere
+    /// (`SLURM_ARRAY_TASK_MIN`); the array's step must be 1.
+    pub fn from_slurm(get: impl Fn(&str) -> Option<String>) -> Result<Shard, String> {
+        let num = |name: &str| -> Result<Option<u32>, String> {
+            match get(name) {
+                None => Ok(None),
+                Some(v) => v
+                    .trim()
+                    .parse()
+                    .map(Some)
+                    .map_err(|_| format!("--shard slurm: {name}={v:?} is not a whole number")),
+            }
+        };
+        let (Some(id), Some(count)) = (num("SLURM_ARRAY_TASK_ID")?, num("SLURM_ARRAY_TASK_COUNT")?)
+        else {
+            return Err(
+                "--shard slurm takes its shard from SLURM_ARRAY_TASK_ID and \
+                        SLURM_ARRAY_TASK_COUNT, which only a Slurm job array's tasks have: submit \
+                        it with sbatch --array (examples/slurm/sweep.sbatch), or give --shard K/N"
+                    .into(),
+            );
+        };
+        let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+        if num("SLURM_ARRAY_TASK_STEP")?.is_some_and(|s| s != 1) {
+            return Err(
+                "--shard slurm needs an array of consecutive task ids (--array=A-B, \
+                        step 1)"
+                    .into(),
+            );
+        }
+        if id < min || id - min >= count || count == 0 {
+            return Err(format!(
+                "--shard slurm: task {id} is not one of {count} consecutive ids from {min} \
+                 (SLURM_ARRAY_TASK_ID, _COUNT, _MIN)"
+            ));
+        }
+        Ok(Shard {
+            k: id - min + 1,
+            n: count,
+        })
+    }
+
     pub fn parse(s: &str) -> Result<Shard, String> {
         let err = || format!("--shard wants K/N with 1 <= K <= N (e.g. 2/3), got {s:?}");
         let (k, n) = s.split_once('/').ok_or_else(err)?;
@@ -266,5 +309,53 @@ mod tests {
         assert_ne!(runs[0].seed, runs[2].seed);
         assert!(Shard::parse("0/3").is_err() && Shard::parse("4/3").is_err());
         assert_eq!(Shard::parse("2/3"), Ok(Shard { k: 2, n: 3 }));
+    }
+}
+
+#[cfg(test)]
+mod slurm_tests {
+    use super::Shard;
+
+    fn env<'a>(vars: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
+        move |k| {
+            vars.iter()
+                .find(|(n, _)| *n == k)
+                .map(|(_, v)| v.to_string())
+        }
+    }
+
+    #[test]
+    fn array_tasks_map_to_shards_from_any_first_id() {
+        let s = Shard::from_slurm(env(&[
+            ("SLURM_ARRAY_TASK_ID", "7"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+            ("SLURM_ARRAY_TASK_MIN", "5"),
+        ]));
+        assert_eq!(s, Ok(Shard { k: 3, n: 3 }));
+        let s = Shard::from_slurm(env(&[
+            ("SLURM_ARRAY_TASK_ID", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]));
+        assert_eq!(s, Ok(Shard { k: 1, n: 4 }));
+    }
+
+    #[test]
+    fn outside_an_array_or_with_gaps_it_refuses() {
+        let e = Shard::from_slurm(env(&[])).unwrap_err();
+        assert!(e.contains("SLURM_ARRAY_TASK_ID"), "{e}");
+        let e = Shard::from_slurm(env(&[
+            ("SLURM_ARRAY_TASK_ID", "4"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_STEP", "2"),
+        ]))
+        .unwrap_err();
+        assert!(e.contains("step"), "{e}");
+        let e = Shard::from_slurm(env(&[
+            ("SLURM_ARRAY_TASK_ID", "x"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+        ]))
+        .unwrap_err();
+        assert!(e.contains("SLURM_ARRAY_TASK_ID"), "{e}");
     }
 }

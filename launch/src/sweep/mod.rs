@@ -6,15 +6,19 @@
 //! record the canonical command (not the flags as typed), so shards merged give the same bytes
 //! as one run.
 
+mod checkpoint;
 mod grid;
 mod plots;
 mod record;
 mod scenario;
 mod stats;
+mod study;
 
+use checkpoint::Checkpoint;
 use grid::{Fixed, Grid, RunSpec, Shard, mission_seed, parse_axis, parse_policies};
 use record::Record;
 use scenario::scenario_toml;
+use study::Study;
 
 use crate::cli::{Cli, Command, SweepArgs};
 use crate::engine::run_mission;
@@ -37,14 +41,14 @@ pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
         return merge(args, out);
     }
     let grid = grid_of(args).map_err(CliError::Input)?;
-    let shard = match &args.shard {
+    let shard = match args.shard.as_deref() {
+        Some("slurm") => Shard::from_slurm(|k| std::env::var(k).ok()).map_err(CliError::Input)?,
         Some(s) => Shard::parse(s).map_err(CliError::Input)?,
         None => Shard::WHOLE,
     };
-    let command = canonical_command(&grid);
-    // Before minutes of flying: an output folder that cannot be made is known now.
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| CliError::Input(format!("cannot create {}: {e}", args.out.display())))?;
+    let study = Study::new(&grid, shard);
+    // Before minutes of flying: an output folder that cannot be used is known now.
+    let checkpoint = prepare_out(&args.out, &study)?;
     if let Some(dir) = &args.write_scenarios {
         write_scenarios(&grid, dir)?;
     }
@@ -52,41 +56,31 @@ pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
     let runs: Vec<RunSpec> = grid
         .runs()
         .into_iter()
-        .filter(|r| shard.takes(r, policies))
+        .filter(|r| shard.takes(r, policies) && !checkpoint.done.contains_key(&r.index))
         .collect();
+    let resumed = checkpoint.done.len();
+    if resumed > 0 {
+        writeln!(
+            out,
+            "resuming {}: {resumed} runs already flown, {} to go",
+            args.out.display(),
+            runs.len()
+        )?;
+    }
     let threads = args.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| CliError::Input(format!("--threads: {e}")))?;
-    let bar = ProgressBar::new(runs.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} runs, {per_sec}, eta {eta}",
-        )
-        .expect("a valid template")
-        .progress_chars("=> "),
-    );
     let start = Instant::now();
-    let records = pool.install(|| {
-        runs.par_iter()
-            .map(|r| {
-                let rec = fly(&grid, r);
-                bar.inc(1);
-                rec
-            })
-            .collect::<Result<Vec<Record>, String>>()
-    });
-    bar.finish_and_clear();
-    let records = records.map_err(CliError::Input)?;
+    let flown = fly_all(&pool, &grid, &runs, &checkpoint).map_err(CliError::Input)?;
     let wall = start.elapsed().as_secs_f64();
-    let shard_line = (shard != Shard::WHOLE).then_some(shard);
-    write_file(
-        &args.out.join("runs.csv"),
-        &runs_csv(&grid, &command, shard_line, &records),
-    )?;
+    let mut records: Vec<Record> = checkpoint.done.values().cloned().collect();
+    records.extend(flown);
+    records.sort_by_key(|r| r.run);
+    write_file(&args.out.join("runs.csv"), &runs_csv(&records))?;
     if shard == Shard::WHOLE {
-        write_outputs(&grid, &command, &records, &args.out, out)?;
+        write_outputs(&grid, &study, &records, &args.out, out)?;
     } else {
         writeln!(
             out,
@@ -96,19 +90,98 @@ pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
             args.out.join("runs.csv").display()
         )?;
     }
-    let missions = records.len() as f64 / policies as f64;
+    checkpoint.remove().map_err(CliError::Input)?;
+    let missions = runs.len() as f64 / policies as f64;
     writeln!(
         out,
         "{} runs ({} missions x {} policies) in {:.1} s on {} threads: {:.1} missions/s, {:.1} runs/s",
-        records.len(),
+        runs.len(),
         missions,
         policies,
         wall,
         pool.current_num_threads(),
         missions / wall,
-        records.len() as f64 / wall
+        runs.len() as f64 / wall
     )?;
     Ok(EXIT_OK)
+}
+
+/// Flies `runs` in parallel, each finished one appended to the checkpoint at once.
+fn fly_all(
+    pool: &rayon::ThreadPool,
+    grid: &Grid,
+    runs: &[RunSpec],
+    checkpoint: &Checkpoint,
+) -> Result<Vec<Record>, String> {
+    let bar = ProgressBar::new(runs.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} runs, {per_sec}, eta {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    let records = pool.install(|| {
+        runs.par_iter()
+            .map(|r| {
+                let rec = fly(grid, r)?;
+                checkpoint.record(&rec)?;
+                bar.inc(1);
+                Ok(rec)
+            })
+            .collect::<Result<Vec<Record>, String>>()
+    });
+    bar.finish_and_clear();
+    records
+}
+
+/// The files a study writes (and the checkpoint it resumes from).
+const STUDY_FILES: [&str; 4] = ["runs.csv", "summary.csv", "paired.csv", checkpoint::FILE];
+
+/// Makes the output folder ready for `study`: a new one gets its study.json; one that holds this
+/// very study (an interrupted run) is resumed; one that holds another study's files is refused.
+fn prepare_out(dir: &Path, study: &Study) -> Result<Checkpoint, CliError> {
+    claim_out(dir, study)?;
+    Checkpoint::open(dir).map_err(CliError::Input)
+}
+
+/// Claims `dir` for `study`: refuses it when it holds another study's files, else makes sure
+/// it exists and holds the study's study.json.
+fn claim_out(dir: &Path, study: &Study) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::Input(format!("cannot create {}: {e}", dir.display())))?;
+    match Study::read(dir).map_err(CliError::Input)? {
+        Some(there) if there == *study => {}
+        Some(there) => {
+            let what = if there.version != study.version {
+                format!("tether {}", there.version)
+            } else if there.command != study.command {
+                format!("`{}`", there.command)
+            } else {
+                format!("shard {}", there.shard.as_deref().unwrap_or("none"))
+            };
+            return Err(CliError::Input(format!(
+                "{} holds another study's files ({what}; this is `{}`{}): give another --out, or remove them",
+                dir.display(),
+                study.command,
+                study
+                    .shard
+                    .as_deref()
+                    .map(|s| format!(", shard {s}"))
+                    .unwrap_or_default()
+            )));
+        }
+        None => {
+            if let Some(f) = STUDY_FILES.iter().find(|f| dir.join(f).exists()) {
+                return Err(CliError::Input(format!(
+                    "{} holds a {f} without a study.json (another study, or an older version's): give another --out, or remove it",
+                    dir.display()
+                )));
+            }
+            write_file(&dir.join(study::FILE), &study.to_text())?;
+        }
+    }
+    Ok(())
 }
 
 /// The grid the flags describe (defaults: the paper's study).
@@ -234,20 +307,9 @@ pub fn canonical_command(g: &Grid) -> String {
     )
 }
 
-fn header(kind: &str, g: &Grid, command: &str) -> String {
-    format!(
-        "# tether {kind}, version {}\n# dt: {} s\n# command: {command}\n",
-        protocol::VERSION,
-        g.fixed.dt
-    )
-}
-
-fn runs_csv(g: &Grid, command: &str, shard: Option<Shard>, records: &[Record]) -> String {
-    let mut s = header("sweep runs", g, command);
-    if let Some(sh) = shard {
-        s.push_str(&format!("# shard: {}/{}\n", sh.k, sh.n));
-    }
-    s.push_str(&record::COLUMNS.join(","));
+/// runs.csv: the header row, then one row per run in the study's order.
+fn runs_csv(records: &[Record]) -> String {
+    let mut s = record::COLUMNS.join(",");
     s.push('\n');
     for r in records {
         s.push_str(&r.to_csv());
@@ -259,18 +321,17 @@ fn runs_csv(g: &Grid, command: &str, shard: Option<Shard>, records: &[Record]) -
 /// summary.csv, the plots and the headline table: everything after the runs.
 fn write_outputs(
     g: &Grid,
-    command: &str,
+    study: &Study,
     records: &[Record],
     dir: &Path,
     out: &mut dyn std::io::Write,
 ) -> Result<(), CliError> {
-    let mut s = header("sweep summary", g, command);
-    s.push_str(stats::SUMMARY_COLUMNS);
+    let command = &study.command;
+    let mut s = stats::SUMMARY_COLUMNS.to_string();
     s.push('\n');
     s.push_str(&stats::summary_rows(records, &g.policies));
     write_file(&dir.join("summary.csv"), &s)?;
-    let mut p = header("sweep paired differences", g, command);
-    p.push_str(stats::PAIRED_COLUMNS);
+    let mut p = stats::PAIRED_COLUMNS.to_string();
     p.push('\n');
     p.push_str(&stats::paired_rows(records, &g.policies));
     write_file(&dir.join("paired.csv"), &p)?;
@@ -313,62 +374,60 @@ fn write_scenarios(g: &Grid, dir: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
-/// One shard's runs.csv, read back.
+/// One shard's folder, read back: its study.json and its runs.
 struct ShardFile {
-    path: PathBuf,
-    version: String,
-    command: String,
+    dir: PathBuf,
+    study: Study,
     shard: Shard,
     records: Vec<Record>,
 }
 
-fn read_shard(dir: &Path) -> Result<ShardFile, String> {
-    let path = if dir.is_dir() {
-        dir.join("runs.csv")
+fn read_shard(given: &Path) -> Result<ShardFile, String> {
+    let dir = if given.is_dir() {
+        given.to_path_buf()
     } else {
-        dir.to_path_buf()
+        given.parent().unwrap_or(Path::new(".")).to_path_buf()
     };
+    let path = dir.join("runs.csv");
     let text = std::fs::read_to_string(&path)
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let at = |n: usize, m: String| format!("{}:{n}: {m}", path.display());
-    let (mut version, mut command, mut shard) = (None, None, Shard::WHOLE);
-    let mut records = Vec::new();
-    let mut header_seen = false;
-    for (i, line) in text.lines().enumerate() {
-        if let Some(rest) = line.strip_prefix("# ") {
-            if let Some(v) = rest.strip_prefix("tether sweep runs, version ") {
-                version = Some(v.to_string());
-            } else if let Some(c) = rest.strip_prefix("command: ") {
-                command = Some(c.to_string());
-            } else if let Some(s) = rest.strip_prefix("shard: ") {
-                shard = Shard::parse(s).map_err(|e| at(i + 1, e))?;
-            }
-            continue;
-        }
-        if !header_seen {
-            if line != record::COLUMNS.join(",") {
-                return Err(at(i + 1, "not the runs.csv header of this version".into()));
-            }
-            header_seen = true;
-            continue;
-        }
-        records.push(Record::from_csv(line).map_err(|e| at(i + 1, e))?);
+    if text.starts_with('#') {
+        return Err(format!(
+            "{}: an older tether's shard (a `#` preamble before the header): fly it again with tether {}",
+            path.display(),
+            protocol::VERSION
+        ));
     }
+    let study = Study::read(&dir)?.ok_or_else(|| {
+        format!(
+            "{}: no study.json beside runs.csv; not a tether sweep shard",
+            dir.display()
+        )
+    })?;
+    let shard = match &study.shard {
+        Some(s) => {
+            Shard::parse(s).map_err(|e| format!("{}: {e}", dir.join(study::FILE).display()))?
+        }
+        None => Shard::WHOLE,
+    };
+    let at = |n: usize, m: String| format!("{}:{n}: {m}", path.display());
+    let mut lines = text.lines();
+    if lines.next() != Some(record::COLUMNS.join(",").as_str()) {
+        return Err(at(1, "not the runs.csv header of this version".into()));
+    }
+    let records = lines
+        .enumerate()
+        .map(|(i, l)| Record::from_csv(l).map_err(|e| at(i + 2, e)))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(ShardFile {
-        version: version.ok_or_else(|| {
-            format!(
-                "{}: no version line; not a tether sweep runs.csv",
-                path.display()
-            )
-        })?,
-        command: command.ok_or_else(|| format!("{}: no command line", path.display()))?,
-        path,
+        dir,
+        study,
         shard,
         records,
     })
 }
 
-/// `--merge DIR...`: the shards' runs, checked complete and consistent, written as one run
+/// `--merge DIR...`: the shards' runs, checked complete and of one study, written as one run
 /// would have written them.
 fn merge(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     let files = args
@@ -379,19 +438,19 @@ fn merge(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         .map_err(CliError::Input)?;
     let first = &files[0];
     for f in &files[1..] {
-        if f.version != first.version || f.command != first.command {
+        if !f.study.same_study(&first.study) {
             return Err(CliError::Input(format!(
-                "{} and {} come from different studies (version or command differ)",
-                first.path.display(),
-                f.path.display()
+                "{} and {} come from different studies (their study.json differ beyond the shard)",
+                first.dir.display(),
+                f.dir.display()
             )));
         }
     }
-    if first.version != protocol::VERSION {
+    if first.study.version != protocol::VERSION {
         return Err(CliError::Input(format!(
             "{} was written by tether {}, this is {}",
-            first.path.display(),
-            first.version,
+            first.dir.display(),
+            first.study.version,
             protocol::VERSION
         )));
     }
@@ -407,7 +466,7 @@ fn merge(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
                 .join(", ")
         )));
     }
-    let argv = first.command.split_whitespace();
+    let argv = first.study.command.split_whitespace();
     let grid = match Cli::try_parse_from(argv) {
         Ok(Cli {
             command: Command::Sweep(a),
@@ -415,7 +474,7 @@ fn merge(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         _ => {
             return Err(CliError::Input(format!(
                 "{}: cannot read its command line",
-                first.path.display()
+                first.dir.join(study::FILE).display()
             )));
         }
     };
@@ -429,13 +488,9 @@ fn merge(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
             records.len()
         )));
     }
-    let command = canonical_command(&grid);
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| CliError::Input(format!("cannot create {}: {e}", args.out.display())))?;
-    write_file(
-        &args.out.join("runs.csv"),
-        &runs_csv(&grid, &command, None, &records),
-    )?;
-    write_outputs(&grid, &command, &records, &args.out, out)?;
+    let study = Study::new(&grid, Shard::WHOLE);
+    claim_out(&args.out, &study)?;
+    write_file(&args.out.join("runs.csv"), &runs_csv(&records))?;
+    write_outputs(&grid, &study, &records, &args.out, out)?;
     Ok(EXIT_OK)
 }

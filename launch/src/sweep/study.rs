@@ -1,0 +1,93 @@
+//! `study.json`: what a study's files are the results of — the build, the tick, the canonical
+//! command, the grid and which shard — beside runs.csv, summary.csv and paired.csv, so the CSVs
+//! begin with their header row and any data tool reads them with its defaults. Nothing in it
+//! depends on the machine or the time, so a study gives the same bytes wherever it runs.
+
+use super::canonical_command;
+use super::grid::{Grid, Shard};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The file's name in a study's folder.
+pub const FILE: &str = "study.json";
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Study {
+    pub tool: String,
+    pub version: String,
+    /// s per tick.
+    pub dt: f64,
+    /// The command that reproduces the study, flags in a fixed order and defaults spelled out.
+    pub command: String,
+    pub grid: GridAxes,
+    /// Missions per cell.
+    pub seeds: u32,
+    /// `K/N` for a shard, `null` for a whole study.
+    pub shard: Option<String>,
+}
+
+/// The grid's axes and fixed parameters, as numbers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridAxes {
+    pub targets: Vec<u32>,
+    /// fuel units
+    pub capacity: Vec<f64>,
+    pub ratio: Vec<f64>,
+    pub cost_scale: Vec<f64>,
+    pub policies: Vec<String>,
+    /// m
+    pub area: f64,
+    pub prior_bias: f64,
+}
+
+impl Study {
+    pub fn new(g: &Grid, shard: Shard) -> Self {
+        Self {
+            tool: "tether sweep".into(),
+            version: protocol::VERSION.into(),
+            dt: g.fixed.dt,
+            command: canonical_command(g),
+            grid: GridAxes {
+                targets: g.targets.clone(),
+                capacity: g.capacity.clone(),
+                ratio: g.ratio.clone(),
+                cost_scale: g.cost_scale.clone(),
+                policies: g.policies.iter().map(|p| p.as_str().to_string()).collect(),
+                area: g.fixed.area,
+                prior_bias: g.fixed.prior_bias,
+            },
+            seeds: g.seeds,
+            shard: (shard != Shard::WHOLE).then(|| format!("{}/{}", shard.k, shard.n)),
+        }
+    }
+
+    /// The file's text: pretty JSON, one key a line, ending in a newline.
+    pub fn to_text(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self).expect("a study serializes");
+        s.push('\n');
+        s
+    }
+
+    /// Reads `dir`'s study.json; `Ok(None)` when there is none.
+    pub fn read(dir: &Path) -> Result<Option<Study>, String> {
+        let path = dir.join(FILE);
+        match std::fs::read_to_string(&path) {
+            Ok(text) => serde_json::from_str(&text)
+                .map(Some)
+                .map_err(|e| format!("{}: not a tether study.json: {e}", path.display())),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(format!("cannot read {}: {e}", path.display())),
+        }
+    }
+
+    /// Whether `other` is the same study, the shard aside.
+    pub fn same_study(&self, other: &Study) -> bool {
+        Study {
+            shard: None,
+            ..self.clone()
+        } == Study {
+            shard: None,
+            ..other.clone()
+        }
+    }
+}
