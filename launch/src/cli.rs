@@ -121,6 +121,10 @@ pub struct RunArgs {
     /// still runs). It resynchronises from the world and the UAV.
     #[arg(long, value_name = "ROLE@T")]
     pub restart: Vec<String>,
+    /// Seconds each process waits for the others to appear; in real time also how long a lost
+    /// ugv-agent has to be replaced before the mission ends.
+    #[arg(long, default_value_t = 30.0)]
+    pub join_timeout: f64,
     #[command(flatten)]
     pub faults: world_sim::FaultArgs,
     #[command(flatten)]

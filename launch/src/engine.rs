@@ -46,7 +46,7 @@ impl Lockstep {
         if self.world.done() {
             return true;
         }
-        self.world.tick_due();
+        self.world.tick_due(sink);
         while let Some(out) = self.world.poll_out() {
             match out {
                 WorldOut::ToUav(m) => self.uav.observation(m),

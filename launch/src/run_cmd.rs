@@ -153,6 +153,8 @@ impl Launcher<'_> {
             self.mission.clone(),
             "--mode".into(),
             self.args.mode.as_str().into(),
+            "--join-timeout".into(),
+            self.args.join_timeout.to_string(),
             "--listen".into(),
             endpoint(listen),
         ];
@@ -233,6 +235,12 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         return Err(CliError::Input(format!(
             "--rtf must be a positive number, got {}",
             args.rtf
+        )));
+    }
+    if !(args.join_timeout.is_finite() && args.join_timeout > 0.0) {
+        return Err(CliError::Input(format!(
+            "--join-timeout must be a positive number of seconds, got {}",
+            args.join_timeout
         )));
     }
     let script = parse_script(args)?;

@@ -72,6 +72,10 @@ impl Keys {
     pub fn ack(&self, role: crate::Role) -> String {
         format!("{}/{}/ack", self.root, role.as_str())
     }
+    /// agent -> world: the agent refuses the mission spec, and why.
+    pub fn refusal(&self, role: crate::Role) -> String {
+        format!("{}/{}/refusal", self.root, role.as_str())
+    }
     /// All liveliness tokens of this mission.
     pub fn alive_all(&self) -> String {
         format!("{}/alive/*/*", self.root)

@@ -7,7 +7,7 @@ use crate::cli::AgentArgs;
 use crate::driver::{Agent, AgentDriver};
 use crate::exit;
 use crate::peers::{PeerChange, PeerEvent, Peers};
-use crate::wire::{Ack, End, Mode, SpecMsg, spec_hash};
+use crate::wire::{Ack, End, Mode, Refusal, SpecMsg, spec_hash};
 use crate::{Role, codec::Header};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -207,6 +207,7 @@ struct AgentIo<A: Agent> {
     cmd: Pub,
     radio: Pub,
     ack: Pub,
+    refusal: Pub,
 }
 
 impl<A: Agent> AgentIo<A>
@@ -227,6 +228,7 @@ where
             cmd: bus.publisher(k.command(A::ROLE)).await?,
             radio: bus.publisher(k.radio(A::ROLE)).await?,
             ack: bus.publisher(k.ack(A::ROLE)).await?,
+            refusal: bus.publisher(k.refusal(A::ROLE)).await?,
         };
         bus.announce().await?;
         Ok(io)
@@ -238,7 +240,7 @@ where
         wait_for_peers(&mut self.peers, &[Role::World, A::PEER], join, &bus.mission)
             .await
             .map_err(|e| (e.exit_code(), e.to_string()))?;
-        wait_matched(&[&self.cmd, &self.radio, &self.ack], join)
+        wait_matched(&[&self.cmd, &self.radio, &self.ack, &self.refusal], join)
             .await
             .map_err(infra)?;
         let spec = tokio::select! {
@@ -246,7 +248,21 @@ where
             Some(PeerChange::Lost(r)) = self.peers.next() => return Err(infra(ShellError::Lost(r))),
             _ = tokio::time::sleep(join) => return Err(infra("no mission spec from the world")),
         };
-        check_spec(&spec, args.net.mode)?;
+        if let Err((code, reason)) = check_spec::<A>(&spec, args.net.mode) {
+            // The world ends the mission with the reason at once instead of waiting for us.
+            let refusal = Refusal {
+                reason: reason.clone(),
+            };
+            let _ = self.refusal.send(0, 0.0, &refusal).await;
+            // It arrived once the world ends the mission; acknowledge the end as usual.
+            if let Ok(Some(_)) = tokio::time::timeout(join, self.end.recv()).await {
+                let ack = Ack {
+                    rejected: bus.rejects(),
+                };
+                let _ = self.ack.send(0, 0.0, &ack).await;
+            }
+            return Err((code, reason));
+        }
         Ok(spec)
     }
 
@@ -315,27 +331,37 @@ where
     }
 }
 
-/// An agent refuses a mission from another build, or one it disagrees on.
-fn check_spec(spec: &SpecMsg, mode: Mode) -> Result<(), Stop> {
+/// An agent refuses a mission from another build, or one it disagrees on; the reason names the
+/// setting that differs and both values.
+fn check_spec<A: Agent>(spec: &SpecMsg, mode: Mode) -> Result<(), Stop> {
+    let me = A::ROLE.process_name();
     if spec.version != crate::VERSION {
         return Err((
             exit::USAGE,
             format!(
-                "the world runs tether {}, this is {}: start every process from the same build",
+                "version differs: the world runs tether {}, this {me} {}: start every process from the same build",
                 spec.version,
                 crate::VERSION
             ),
         ));
     }
-    if spec.spec_hash != spec_hash(&spec.spec) || spec.mode != mode {
+    if spec.mode != mode {
         return Err((
             exit::USAGE,
             format!(
-                "mission spec mismatch (hash {:x} vs {:x}, mode {} vs {}): the processes disagree on the mission",
-                spec.spec_hash,
-                spec_hash(&spec.spec),
+                "mode differs: the world runs --mode {}, this {me} --mode {}: give every process the same --mode",
                 spec.mode.as_str(),
                 mode.as_str()
+            ),
+        ));
+    }
+    let here = spec_hash(&spec.spec);
+    if spec.spec_hash != here {
+        return Err((
+            exit::USAGE,
+            format!(
+                "mission spec differs: the world's hashes to {:x}, the one this {me} decoded to {here:x} (another build's encoding?)",
+                spec.spec_hash
             ),
         ));
     }

@@ -89,6 +89,13 @@ pub struct Ack {
     pub rejected: crate::codec::RejectCounts,
 }
 
+/// agent -> world: this agent will not fly the mission the spec describes (it exits 2), and
+/// why, naming the setting that differs and both values; the world ends the mission with it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Refusal {
+    pub reason: String,
+}
+
 /// A stable 64-bit FNV-1a hash of the spec's encoding: the same spec hashes the same in every
 /// process of the same build.
 pub fn spec_hash(spec: &MissionParams) -> u64 {

@@ -4,7 +4,9 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-use tests::{bin, out_dir, serial, stderr, stdout, summary, tether, workspace_root};
+use tests::{
+    Host, bin, out_dir, serial, start_mission, stderr, stdout, summary, tether, workspace_root,
+};
 
 /// A scenario file derived from the paper's with `edit` applied.
 fn scenario(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
@@ -456,4 +458,100 @@ fn scripted_process_faults_are_checked_before_anything_starts() {
         assert_eq!(r.status.code(), Some(2), "{args:?}: {}", stderr(&r));
         assert!(stderr(&r).contains(needle), "{args:?}: {}", stderr(&r));
     }
+}
+
+#[test]
+fn a_lost_ugv_agent_not_replaced_ends_the_mission_after_the_join_timeout() {
+    let _serial = serial();
+    // Refuelling takes 60 s: the UGV agent dies under the landed UAV, which never takes off on
+    // a silent link, so without a limit the mission would wait for sim.max_time.
+    let path = scenario("longrefuel", |t| {
+        let t = t.replace("refuel_time = 10.0", "refuel_time = 60.0");
+        let start = t.find("points = [").unwrap();
+        let end = t.find("]\n\n[processing]").unwrap() + 2;
+        format!(
+            "{}points = [[5.0, 40.0], [12.0, 8.0], [40.0, 12.0]]{}\n[comms]\nmax_delay = 0.5\n",
+            &t[..start],
+            &t[end..]
+        )
+    });
+    let mission = format!("noreplace-{}", std::process::id());
+    let started = Instant::now();
+    let r = tether!(&[
+        "run",
+        path.to_str().unwrap(),
+        "--mode",
+        "realtime",
+        "--mission",
+        &mission,
+        "--rtf",
+        "5",
+        "--kill",
+        "ugv@40",
+        "--join-timeout",
+        "4",
+    ]);
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(processes_with(&mission).is_empty(), "orphans left");
+    assert_eq!(r.status.code(), Some(1), "{}", stderr(&r));
+    let s = summary(&r);
+    assert_eq!(s["status"], "failed");
+    let reason = s["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("lost the ugv-agent") && reason.contains("join timeout"),
+        "{reason}"
+    );
+    assert_eq!(s["fuel_depletions"], 0);
+    // Lost at ~42 s sim (the kill, then the token's grace), ended 4 s wall = 20 s sim later.
+    let t = s["mission_time"].as_f64().unwrap();
+    assert!((55.0..=80.0).contains(&t), "ended at {t} s sim");
+    assert!(
+        started.elapsed() < Duration::from_secs(40),
+        "{:?}",
+        started.elapsed()
+    );
+}
+
+#[test]
+fn a_mismatched_start_fails_the_mission_at_once_naming_the_setting() {
+    let _serial = serial();
+    let mission = format!("mismatch-{}", std::process::id());
+    let hosts = [Host::local(), Host::local(), Host::local()];
+    let s = |x: &str| x.to_string();
+    let started = Instant::now();
+    // The world in real time, both agents left in lockstep (the default).
+    let m = start_mission(
+        bin!(),
+        "scenarios/paper.toml",
+        &[s("--mode"), s("realtime")],
+        &[
+            s("--mission"),
+            mission.clone(),
+            s("--join-timeout"),
+            s("20"),
+        ],
+        [&hosts[0], &hosts[1], &hosts[2]],
+    );
+    let [world, uav, ugv] = m.finish(Duration::from_secs(40));
+    assert!(
+        started.elapsed() < Duration::from_secs(15),
+        "took {:?}",
+        started.elapsed()
+    );
+    assert_eq!(world.status.code(), Some(1), "{}", stderr(&world));
+    let sum = summary(&world);
+    assert_eq!(sum["status"], "failed");
+    let reason = sum["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("refused the mission")
+            && reason.contains("mode differs")
+            && reason.contains("--mode realtime")
+            && reason.contains("--mode lockstep"),
+        "{reason}"
+    );
+    // The refusing agent exits 2 and says why; the other ends with the mission's code.
+    let codes = [uav.status.code(), ugv.status.code()];
+    assert!(codes.contains(&Some(2)), "{codes:?}");
+    let said = stderr(&uav) + &stderr(&ugv);
+    assert!(said.contains("mode differs"), "{said}");
 }

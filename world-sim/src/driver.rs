@@ -57,6 +57,10 @@ pub struct WorldDriver {
     got_ugv: bool,
     /// Real time only: the UGV agent may die and be restarted; its vehicle holds still meanwhile.
     ugv_alive: bool,
+    /// Real time only: when the UGV agent was lost (tick), and how many ticks a new one has to
+    /// join before the mission ends.
+    ugv_lost_at: u64,
+    rejoin_ticks: Option<u64>,
     out: VecDeque<WorldOut>,
     done: bool,
 }
@@ -91,6 +95,8 @@ impl WorldDriver {
             got_uav: true,
             got_ugv: true,
             ugv_alive: true,
+            ugv_lost_at: 0,
+            rejoin_ticks: None,
             out: VecDeque::new(),
             done: false,
         }
@@ -112,9 +118,26 @@ impl WorldDriver {
         self.world.start(protocol::VERSION, sink);
     }
 
+    /// Real time: a lost UGV agent whose successor has not joined within `seconds` of sim time
+    /// ends the mission (with no limit set, the UGV waits until the mission's time limit).
+    pub fn set_rejoin_timeout(&mut self, seconds: f64) {
+        self.rejoin_ticks = Some(planner_core::ticks_covering(seconds, self.world.clock().dt));
+    }
+
     /// The next tick is due: hands out both observations and notes which commands to wait for.
-    pub fn tick_due(&mut self) {
+    pub fn tick_due(&mut self, sink: &mut dyn EventSink) {
         let n = self.world.clock().tick;
+        if !self.ugv_alive
+            && let Some(limit) = self.rejoin_ticks
+            && n >= self.ugv_lost_at.saturating_add(limit)
+        {
+            let reason = format!(
+                "lost the ugv-agent process at t = {:.2} s sim and no ugv-agent joined within the join timeout",
+                self.world.clock().at(self.ugv_lost_at)
+            );
+            self.end(reason, sink);
+            return;
+        }
         self.out.push_back(WorldOut::ToUav(ToUav {
             obs: self.world.observe_uav(),
             peer_expected: self.ugv_sent,
@@ -199,6 +222,7 @@ impl WorldDriver {
                 "world-sim: lost the ugv-agent at t = {now:.2} s sim; the UGV holds still until one joins"
             ));
             self.ugv_alive = false;
+            self.ugv_lost_at = self.world.clock().tick;
             self.got_ugv = true;
             return;
         }
@@ -206,6 +230,21 @@ impl WorldDriver {
             "lost the {}-agent process at t = {now:.2} s sim",
             role.as_str()
         );
+        self.end(reason, sink);
+    }
+
+    /// The agent holding `role` refused the mission spec (it exits): the mission cannot be
+    /// flown as specified, so it ends now, failed, with the agent's reason.
+    pub fn refused(&mut self, role: Role, reason: &str, sink: &mut dyn EventSink) {
+        if self.done {
+            return;
+        }
+        let reason = format!("the {} refused the mission: {reason}", role.process_name());
+        self.end(reason, sink);
+    }
+
+    /// Ends the mission as failed for `reason`.
+    fn end(&mut self, reason: String, sink: &mut dyn EventSink) {
         self.say(format!("world-sim: {reason}: the mission cannot go on"));
         self.world.end_lost(&reason, sink);
         self.done = true;

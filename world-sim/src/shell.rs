@@ -17,7 +17,7 @@ use protocol::codec::{Header, RejectCounts};
 use protocol::exit;
 use protocol::peers::PeerChange;
 use protocol::shell::{PeerWatch, wait_for_peers, wait_matched};
-use protocol::wire::{Ack, End, FromUav, FromUgv, Mode};
+use protocol::wire::{Ack, End, FromUav, FromUgv, Mode, Refusal};
 use protocol::{Event, LogLine, Role};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -46,7 +46,8 @@ pub struct WorldArgs {
     pub faults: FaultArgs,
     #[command(flatten)]
     pub policy: PolicyArgs,
-    /// Seconds to wait for the agents to appear.
+    /// Seconds to wait for the agents to appear; in real time also how long a lost ugv-agent
+    /// has to be replaced before the mission ends.
     #[arg(long, default_value_t = 30.0)]
     pub join_timeout: f64,
 }
@@ -116,6 +117,8 @@ struct WorldIo {
     ugv_cmds: UnboundedReceiver<(Header, FromUgv)>,
     uav_acks: UnboundedReceiver<(Header, Ack)>,
     ugv_acks: UnboundedReceiver<(Header, Ack)>,
+    uav_refusals: UnboundedReceiver<(Header, Refusal)>,
+    ugv_refusals: UnboundedReceiver<(Header, Refusal)>,
     peers: PeerWatch,
     spec: Pub,
     to_uav: Pub,
@@ -131,6 +134,8 @@ impl WorldIo {
             ugv_cmds: bus.subscribe(k.ugv_command(), Role::Ugv).await?,
             uav_acks: bus.subscribe(k.ack(Role::Uav), Role::Uav).await?,
             ugv_acks: bus.subscribe(k.ack(Role::Ugv), Role::Ugv).await?,
+            uav_refusals: bus.subscribe(k.refusal(Role::Uav), Role::Uav).await?,
+            ugv_refusals: bus.subscribe(k.refusal(Role::Ugv), Role::Ugv).await?,
             peers: protocol::shell::peers(bus).await?,
             spec: bus.publisher(k.spec()).await?,
             to_uav: bus.publisher(k.uav_observation()).await?,
@@ -185,6 +190,8 @@ impl WorldIo {
             tokio::select! {
                 Some((h, m)) = self.uav_cmds.recv() => driver.command_from_uav(h.tick, m),
                 Some((h, m)) = self.ugv_cmds.recv() => driver.command_from_ugv(h.tick, m),
+                Some((_, m)) = self.uav_refusals.recv() => driver.refused(Role::Uav, &m.reason, sink),
+                Some((_, m)) = self.ugv_refusals.recv() => driver.refused(Role::Ugv, &m.reason, sink),
                 Some(c) = self.peers.next() => match c {
                     PeerChange::Lost(r) => driver.process_lost(r, sink),
                     PeerChange::Joined(r) => driver.process_joined(r),
@@ -260,6 +267,8 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         pending: Vec::new(),
     };
     let mut driver = WorldDriver::new(scenario, args.net.mode);
+    // Real time: a lost UGV agent has the join timeout, in sim seconds at this rtf, to return.
+    driver.set_rejoin_timeout(args.join_timeout * args.rtf);
     driver.start(&mut tee);
     if let Err(code) = io.flush(&mut driver).await {
         return code;
@@ -280,7 +289,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         if let Some(due) = pace.due(clock.now()) {
             tokio::time::sleep_until(due.into()).await;
         }
-        driver.tick_due();
+        driver.tick_due(&mut tee);
         let next = pace.due(clock.at(clock.tick + 1));
         if let Err(code) = io.flush(&mut driver).await {
             return code;
