@@ -90,15 +90,18 @@ fn lockstep_logs_equal_the_in_process_engine_byte_for_byte() {
 /// Three of the paper's targets: a short mission, over a radio whose declared bound covers the
 /// real latency between processes at ten times real time (docs/faults.md).
 fn short() -> PathBuf {
-    scenario("short", |t| {
-        let start = t.find("points = [").unwrap();
-        let end = t.find("]\n\n[processing]").unwrap() + 2;
-        format!(
-            "{}points = [[5.0, 40.0], [12.0, 8.0], [40.0, 12.0]]{}\n[comms]\nmax_delay = 0.5\n",
-            &t[..start],
-            &t[end..]
-        )
-    })
+    scenario("short", |t| three_targets(&t))
+}
+
+/// The paper's scenario with three of its targets and a radio bound of 0.5 s.
+fn three_targets(t: &str) -> String {
+    let start = t.find("points = [").unwrap();
+    let end = t.find("]\n\n[processing]").unwrap() + 2;
+    format!(
+        "{}points = [[5.0, 40.0], [12.0, 8.0], [40.0, 12.0]]{}\n[comms]\nmax_delay = 0.5\n",
+        &t[..start],
+        &t[end..]
+    )
 }
 
 #[test]
@@ -466,14 +469,7 @@ fn a_lost_ugv_agent_not_replaced_ends_the_mission_after_the_join_timeout() {
     // Refuelling takes 60 s: the UGV agent dies under the landed UAV, which never takes off on
     // a silent link, so without a limit the mission would wait for sim.max_time.
     let path = scenario("longrefuel", |t| {
-        let t = t.replace("refuel_time = 10.0", "refuel_time = 60.0");
-        let start = t.find("points = [").unwrap();
-        let end = t.find("]\n\n[processing]").unwrap() + 2;
-        format!(
-            "{}points = [[5.0, 40.0], [12.0, 8.0], [40.0, 12.0]]{}\n[comms]\nmax_delay = 0.5\n",
-            &t[..start],
-            &t[end..]
-        )
+        three_targets(&t.replace("refuel_time = 10.0", "refuel_time = 60.0"))
     });
     let mission = format!("noreplace-{}", std::process::id());
     let started = Instant::now();
