@@ -184,8 +184,8 @@ impl WorldIo {
         deadline: Option<Instant>,
         sink: &mut dyn EventSink,
     ) -> Result<(), u8> {
-        let far = Instant::now() + Duration::from_secs(86_400 * 365);
-        let until = deadline.unwrap_or(far);
+        // Without a deadline the sleep branch is disabled; `until` is only its placeholder.
+        let until = deadline.unwrap_or_else(Instant::now);
         while !driver.ready() {
             tokio::select! {
                 Some((h, m)) = self.uav_cmds.recv() => driver.command_from_uav(h.tick, m),

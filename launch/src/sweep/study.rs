@@ -83,11 +83,8 @@ impl Study {
     /// Whether `other` is the same study, the shard aside.
     pub fn same_study(&self, other: &Study) -> bool {
         Study {
-            shard: None,
+            shard: other.shard.clone(),
             ..self.clone()
-        } == Study {
-            shard: None,
-            ..other.clone()
-        }
+        } == *other
     }
 }

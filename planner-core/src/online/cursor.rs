@@ -54,11 +54,6 @@ impl SegmentCursor {
         }
     }
 
-    /// The plan the next sites come from.
-    pub fn plan(&self) -> &Plan {
-        &self.plan
-    }
-
     /// Where remaining target `i` is.
     pub fn target_pos(&self, i: usize) -> Point2<f64> {
         self.targets[self.remaining[i]]

@@ -261,11 +261,6 @@ impl OnlinePlanner {
         }
     }
 
-    /// The plan the next sites come from: Phase 1's, or `tether`'s latest re-cut.
-    pub fn plan(&self) -> &Plan {
-        self.cursor.plan()
-    }
-
     /// Decides the next tick. Events for the log are appended to `events`.
     pub fn decide(&mut self, view: &UavView, events: &mut Vec<PlannerEvent>) -> Decision {
         self.now = view.tick;
