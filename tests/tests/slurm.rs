@@ -295,7 +295,7 @@ fn a_job_array_and_its_merge_give_the_files_of_one_machine() {
     let mut args: Vec<&str> = vec!["sweep"];
     args.extend(GRID);
     args.extend(["--out", single.to_str().unwrap()]);
-    let o = tests::run_cli(bin!(), &args);
+    let o = tests::tether!(&args);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     for f in ["study.json", "runs.csv", "summary.csv", "paired.csv"] {
         assert_eq!(
