@@ -176,14 +176,9 @@ async fn ping(opts: &NetOptions, count: u64) -> Result<Vec<f64>, CliError> {
     let mut peers = protocol::shell::peers(&bus).await.map_err(infra)?;
     let mut pub_ = bus.publisher(k.bench_ping()).await.map_err(infra)?;
     bus.announce().await.map_err(infra)?;
-    wait_for_peers(
-        &mut peers,
-        &[Role::Uav],
-        Duration::from_secs(20),
-        &bus.mission,
-    )
-    .await
-    .map_err(infra)?;
+    wait_for_peers(&mut peers, &[Role::Uav], Duration::from_secs(20), &bus)
+        .await
+        .map_err(infra)?;
     wait_matched(&[&pub_], Duration::from_secs(20))
         .await
         .map_err(infra)?;
@@ -220,14 +215,9 @@ pub fn pong(args: &PongArgs) -> u8 {
             return protocol::exit::INFRA;
         };
         if bus.announce().await.is_err()
-            || wait_for_peers(
-                &mut peers,
-                &[Role::World],
-                Duration::from_secs(20),
-                &bus.mission,
-            )
-            .await
-            .is_err()
+            || wait_for_peers(&mut peers, &[Role::World], Duration::from_secs(20), &bus)
+                .await
+                .is_err()
             || wait_matched(&[&pub_], Duration::from_secs(20))
                 .await
                 .is_err()

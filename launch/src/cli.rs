@@ -29,6 +29,8 @@ pub enum Command {
     Agent(AgentKind),
     /// The study: a grid of missions flown with every policy; runs.csv, summary.csv, plots.
     Sweep(SweepArgs),
+    /// Compare policies on your own scenario: N missions of it, flown by each policy, paired.
+    Compare(CompareArgs),
     /// Draw a mission's picture (SVG) from its event log.
     Render(RenderArgs),
     /// Write a self-contained HTML page that replays a mission from its event log.
@@ -148,10 +150,47 @@ pub struct FaultsArgs {
     pub threads: Option<usize>,
     #[command(flatten)]
     pub faults: world_sim::FaultArgs,
+    #[command(flatten)]
+    pub policy: world_sim::PolicyArgs,
+}
+
+/// `tether compare` (docs/cli.md): a one-cell `sweep --scenario`, with the policy flags of
+/// `sim`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Scenario file (TOML, see docs/scenario.md).
+    pub scenario: PathBuf,
+    /// Missions: the scenario under N seeds, drawn as `tether sweep --scenario` draws them.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u32,
+    /// Policies, comma-separated [default: paper,offline,reserve,clairvoyant,tether; reserve
+    /// only when the scenario or --reserve-per-target/--expected-cost declare its reserve].
+    #[arg(long, value_name = "LIST")]
+    pub policy: Option<String>,
+    /// The policy the others are paired against [default: paper if flown, else the first].
+    #[arg(long, value_name = "POLICY")]
+    pub baseline: Option<planner_core::Policy>,
+    /// Fuel units: the declared prior on a target's processing cost (overrides
+    /// planner.expected_cost).
+    #[arg(long, value_name = "FUEL")]
+    pub expected_cost: Option<f64>,
+    /// Fuel units Phase 1 sets aside per target under `reserve` (overrides
+    /// planner.reserve_per_target).
+    #[arg(long, value_name = "FUEL")]
+    pub reserve_per_target: Option<f64>,
+    /// Also write the table as CSV to this file.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Also write every run (runs.csv's columns, with each mission's seed) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub runs: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 /// `tether sweep` (docs/sweep.md). Axes take lists and ranges: 10,50,100 or 10..100:10.
-#[derive(Debug, Args)]
+#[derive(Debug, Default, Args)]
 pub struct SweepArgs {
     /// Target counts [default: 10..100:10].
     #[arg(long, conflicts_with = "merge")]
@@ -171,6 +210,13 @@ pub struct SweepArgs {
     /// Policies, comma-separated [default: paper,offline,reserve,clairvoyant,tether].
     #[arg(long, conflicts_with = "merge")]
     pub policy: Option<String>,
+    /// The policy the others are paired against [default: paper if flown, else the first].
+    #[arg(long, value_name = "POLICY", conflicts_with = "merge")]
+    pub baseline: Option<planner_core::Policy>,
+    /// A scenario file as the base of every mission: the axes given override its fields, the
+    /// others keep the file's values (docs/sweep.md).
+    #[arg(long, value_name = "FILE", conflicts_with = "merge")]
+    pub scenario: Option<PathBuf>,
     /// m, side of the square area [default: 50].
     #[arg(long, conflicts_with = "merge")]
     pub area: Option<f64>,

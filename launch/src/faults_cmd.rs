@@ -11,6 +11,7 @@ use crate::cli::FaultsArgs;
 use crate::engine::Lockstep;
 use crate::exit::{CliError, EXIT_FAILURE, EXIT_OK};
 use crate::input::load_with_faults;
+use planner_core::{CommsParams, ticks_covering};
 use protocol::faults::{FaultProfile, Link, Outage};
 use std::time::Instant;
 use world_sim::{MissionStatus, Scenario, VecSink};
@@ -46,6 +47,29 @@ struct Outcome {
     faults: u64,
 }
 
+/// The profile that uses the whole radio bound, built in ticks of `dt` (the unit
+/// `FaultProfile::within_bound` counts in, so it is within at every tick): a quarter of the
+/// bound's ticks in delay, a quarter in reordering, the rest in bursts of drops (each costing a
+/// re-send period's ticks).
+pub fn within_bound_profile(comms: &CommsParams, dt: f64) -> FaultProfile {
+    let bound = ticks_covering(comms.max_delay, dt);
+    let resend = ticks_covering(comms.resend_period, dt).max(1);
+    let quarter = bound / 4;
+    let burst = ((bound - 2 * quarter) / resend).min(u32::MAX as u64) as u32;
+    let quarter_s = quarter as f64 * dt;
+    FaultProfile {
+        links: vec![Link::UavToUgv, Link::UgvToUav],
+        delay_min: 0.0,
+        delay_max: quarter_s,
+        drop: if burst > 0 { 0.2 } else { 0.0 },
+        burst: Some(burst),
+        duplicate: 0.1,
+        reorder: if quarter > 0 { 0.1 } else { 0.0 },
+        reorder_delay: quarter_s,
+        ..FaultProfile::default()
+    }
+}
+
 /// The profiles of the matrix for a radio bound of `max_delay` s.
 pub fn profiles(scenario: &Scenario) -> Vec<(String, FaultProfile)> {
     let comms = scenario.params.comms;
@@ -55,22 +79,9 @@ pub fn profiles(scenario: &Scenario) -> Vec<(String, FaultProfile)> {
     if !scenario.faults.is_none() {
         v.push(("scenario".into(), scenario.faults.clone()));
     }
-    // Within the bound: a quarter of it in delay, a quarter in reordering, half in bursts of
-    // drops (each costing a re-send period).
-    let burst = ((m / 2.0) / comms.resend_period).floor() as u32;
     v.push((
         "radio_within_bound".into(),
-        FaultProfile {
-            links: radio.clone(),
-            delay_min: 0.0,
-            delay_max: m / 4.0,
-            drop: if burst > 0 { 0.2 } else { 0.0 },
-            burst: Some(burst),
-            duplicate: 0.1,
-            reorder: if m > 0.0 { 0.1 } else { 0.0 },
-            reorder_delay: m / 4.0,
-            ..FaultProfile::default()
-        },
+        within_bound_profile(&comms, scenario.sim.dt),
     ));
     // Beyond: fixed delays of growing multiples of the bound (at least a second).
     let unit = m.max(1.0);
@@ -290,14 +301,7 @@ pub fn run(args: &FaultsArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErr
         return Err(CliError::Input("--seeds must be at least 1".into()));
     }
     let missions = (1..=args.seeds)
-        .map(|seed| {
-            load_with_faults(
-                &args.scenario,
-                Some(seed),
-                &args.faults,
-                &world_sim::PolicyArgs::default(),
-            )
-        })
+        .map(|seed| load_with_faults(&args.scenario, Some(seed), &args.faults, &args.policy))
         .collect::<Result<Vec<_>, _>>()?;
     let scenario = &missions[0];
     let threads = args.threads.unwrap_or_else(|| {
@@ -329,4 +333,37 @@ pub fn run(args: &FaultsArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErr
         .iter()
         .any(|r| r.within_bound && (r.failed > 0 || r.check_failures > 0));
     Ok(if broken { EXIT_FAILURE } else { EXIT_OK })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_within_bound_profile_is_within_at_every_tick() {
+        for dt in [0.05, 0.1, 0.25, 0.3] {
+            for max_delay in [0.0, 0.1, 0.3, 0.5, 1.0, 2.0, 7.3] {
+                for resend_period in [0.05, 0.2, 0.25, 0.5] {
+                    let comms = CommsParams {
+                        max_delay,
+                        resend_period,
+                    };
+                    let p = within_bound_profile(&comms, dt);
+                    assert!(
+                        p.within_bound(&comms, dt),
+                        "dt {dt}, max_delay {max_delay}, resend {resend_period}: {:?}",
+                        p.beyond_bound(&comms, dt)
+                    );
+                    // It uses the bound: at least half of its ticks go to faults.
+                    let bound = ticks_covering(max_delay, dt);
+                    let used = 2 * ticks_covering(p.delay_max, dt)
+                        + p.burst.unwrap() as u64 * ticks_covering(resend_period, dt).max(1);
+                    assert!(
+                        used + ticks_covering(resend_period, dt).max(1) > bound,
+                        "{p:?}"
+                    );
+                }
+            }
+        }
+    }
 }

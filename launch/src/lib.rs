@@ -9,6 +9,7 @@ mod bench_online;
 mod bench_transport;
 pub mod check;
 mod cli;
+mod compare_cmd;
 mod drawn;
 pub mod engine;
 pub mod events_out;
@@ -42,10 +43,17 @@ where
 {
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
-        Err(e) => {
-            // clap prints help/version to stdout with exit 0, usage errors to stderr with 2.
+        // Help and version go to stdout with exit 0.
+        Err(e) if !e.use_stderr() => {
             let _ = e.print();
-            return ExitCode::from(if e.use_stderr() { EXIT_USAGE } else { EXIT_OK });
+            return ExitCode::from(EXIT_OK);
+        }
+        // A usage error reads like every other error: `tether: ...` on stderr, exit 2.
+        Err(e) => {
+            let text = e.render().to_string();
+            let text = text.strip_prefix("error: ").unwrap_or(&text);
+            eprint!("tether: {text}");
+            return ExitCode::from(EXIT_USAGE);
         }
     };
     let mut out = std::io::stdout().lock();
@@ -77,6 +85,7 @@ pub fn dispatch(cli: Cli, out: &mut dyn std::io::Write) -> Result<u8, CliError> 
         }
         Command::Check(a) => check::run(&a, out),
         Command::Sweep(a) => sweep::run(&a, out),
+        Command::Compare(a) => compare_cmd::run(&a, out),
         Command::Render(a) => render::run(&a, out),
         Command::Replay(a) => replay::run(&a, out),
         Command::Faults(a) => faults_cmd::run(&a, out),

@@ -16,20 +16,31 @@ pub fn run(args: &PlanArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError
     };
     // An offline tool: the clairvoyant reference may see the costs here, as in `sim`.
     let oracle = scenario.draw_costs();
-    let plan = phase1_budget(&scenario.params, Some(&oracle))
-        .map_err(planner_core::PlanError::from)
-        .and_then(|budget| plan_mission_budgeted(&scenario.params, options, &budget))
-        .map_err(|e| CliError::Input(format!("{}: {e}", args.scenario.display())))?;
+    let fail =
+        |e: planner_core::PlanError| CliError::Input(format!("{}: {e}", args.scenario.display()));
+    let budget = phase1_budget(&scenario.params, Some(&oracle))
+        .map_err(|e| fail(planner_core::PlanError::from(e)))?;
+    let plan = plan_mission_budgeted(&scenario.params, options, &budget).map_err(fail)?;
+    let budgets = segment_budgets(&plan, &budget);
     if args.json {
-        writeln!(out, "{}", plan_json(&plan))?;
+        writeln!(out, "{}", plan_json(&plan, &budgets))?;
     } else {
-        write_table(&scenario, &plan, out)?;
+        write_table(&scenario, &plan, &budgets, out)?;
     }
     Ok(EXIT_OK)
 }
 
-/// The `--json` object (docs/cli.md lists its keys).
-pub fn plan_json(plan: &Plan) -> serde_json::Value {
+/// Fuel units the policy sets aside, per segment, for processing its targets: the part of
+/// `z_k` its budget already spends (0 for `paper`, whose segments keep all their slack).
+fn segment_budgets(plan: &Plan, budget: &[f64]) -> Vec<f64> {
+    plan.segments
+        .iter()
+        .map(|s| s.targets.iter().map(|&t| budget[t]).sum())
+        .collect()
+}
+
+/// The `--json` object (docs/cli.md lists its keys). `budgets`: fuel units per segment.
+pub fn plan_json(plan: &Plan, budgets: &[f64]) -> serde_json::Value {
     serde_json::json!({
         "tour_length": plan.tour_length,
         "ugv_length": plan.ugv_length,
@@ -37,12 +48,13 @@ pub fn plan_json(plan: &Plan) -> serde_json::Value {
         "uav_endurance": plan.uav_endurance,
         "refuel_stops": plan.refuel_stops(),
         "order": plan.order,
-        "segments": plan.segments.iter().map(|s| serde_json::json!({
+        "segments": plan.segments.iter().zip(budgets).map(|(s, b)| serde_json::json!({
             "start": [s.start.x, s.start.y],
             "end": [s.end.x, s.end.y],
             "targets": s.targets,
             "length": s.length,
             "slack": s.slack,
+            "budget": b,
             "ugv_hop": s.ugv_hop,
             "ugv_time": s.ugv_time,
         })).collect::<Vec<_>>(),
@@ -52,8 +64,10 @@ pub fn plan_json(plan: &Plan) -> serde_json::Value {
 fn write_table(
     scenario: &Scenario,
     plan: &Plan,
+    budgets: &[f64],
     out: &mut dyn std::io::Write,
 ) -> std::io::Result<()> {
+    let fpm = scenario.params.uav.fuel_per_metre;
     writeln!(
         out,
         "scenario {:?}: {} targets, UAV range U = {:.2} m, endurance {:.2} s",
@@ -73,10 +87,10 @@ fn write_table(
     writeln!(out)?;
     writeln!(
         out,
-        "{:>3}  {:>17}  {:>17}  {:>8}  {:>8}  {:>8}  {:>8}  targets",
-        "k", "start (m)", "end (m)", "U_k (m)", "z_k (m)", "hop (m)", "hop (s)"
+        "{:>3}  {:>17}  {:>17}  {:>8}  {:>8}  {:>10}  {:>8}  {:>8}  targets",
+        "k", "start (m)", "end (m)", "U_k (m)", "z_k (m)", "budget (m)", "hop (m)", "hop (s)"
     )?;
-    for (k, s) in plan.segments.iter().enumerate() {
+    for (k, (s, b)) in plan.segments.iter().zip(budgets).enumerate() {
         let targets = s
             .targets
             .iter()
@@ -85,12 +99,13 @@ fn write_table(
             .join(" ");
         writeln!(
             out,
-            "{:>3}  {:>17}  {:>17}  {:>8.2}  {:>8.2}  {:>8.2}  {:>8.2}  {}",
+            "{:>3}  {:>17}  {:>17}  {:>8.2}  {:>8.2}  {:>10.2}  {:>8.2}  {:>8.2}  {}",
             k + 1,
             format!("({:.2}, {:.2})", s.start.x, s.start.y),
             format!("({:.2}, {:.2})", s.end.x, s.end.y),
             s.length,
             s.slack,
+            b / fpm,
             s.ugv_hop,
             s.ugv_time,
             if targets.is_empty() {

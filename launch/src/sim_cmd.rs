@@ -12,6 +12,9 @@ use world_sim::{MissionStatus, NullSink, Scenario, Summary, SummaryLine};
 
 pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     let scenario = load_with_faults(&args.scenario, args.seed, &args.faults, &args.policy)?;
+    for w in scenario.bound_warnings() {
+        eprintln!("tether: {w}");
+    }
     let start = Instant::now();
     let drawn = Drawn::new(args.events.as_deref(), &args.draw);
     let events = drawn.log_path();

@@ -95,8 +95,9 @@ pub enum PolicyError {
     )]
     NoOracle,
     #[error(
-        "policy \"reserve\" needs planner.reserve_per_target (fuel units per target), or \
-         planner.expected_cost to derive it from"
+        "policy \"reserve\" needs a reserve per target: give --reserve-per-target FUEL (or \
+         planner.reserve_per_target in the scenario), or --expected-cost FUEL \
+         (planner.expected_cost) to derive it from"
     )]
     NoReserve,
     #[error("the oracle gave {got} costs for {want} targets")]

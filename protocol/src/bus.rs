@@ -76,6 +76,8 @@ pub struct Bus {
     pub role: Role,
     /// Tells this process apart from another claiming the same role.
     pub instance: u64,
+    /// The endpoints this process was given, in words (for a join that finds nobody).
+    pub reach: String,
     rejects: Arc<Mutex<RejectCounts>>,
     keep: Mutex<Vec<zenoh::pubsub::Subscriber<()>>>,
     keep_live: Mutex<Vec<zenoh::liveliness::LivelinessToken>>,
@@ -115,6 +117,26 @@ pub fn zenoh_config(opts: &NetOptions) -> Result<zenoh::Config, BusError> {
     Ok(cfg)
 }
 
+/// The endpoints a process was given, as a join timeout names them.
+fn reach(opts: &NetOptions) -> String {
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "none given".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    let mut s = format!(
+        "listening on {}; connecting to {}",
+        list(&opts.listen),
+        list(&opts.connect)
+    );
+    if let Some(p) = &opts.zenoh_config {
+        s.push_str(&format!("; with the Zenoh configuration {}", p.display()));
+    }
+    s
+}
+
 fn serde_json_list(v: &[String]) -> String {
     let items: Vec<String> = v.iter().map(|s| format!("{s:?}")).collect();
     format!("[{}]", items.join(","))
@@ -140,6 +162,7 @@ impl Bus {
             mission: opts.mission.clone(),
             role,
             instance,
+            reach: reach(opts),
             rejects: Arc::new(Mutex::new(RejectCounts::default())),
             keep: Mutex::new(Vec::new()),
             keep_live: Mutex::new(Vec::new()),
@@ -256,16 +279,15 @@ impl Bus {
             .map_err(zerr)?;
         let watched = Arc::new(AtomicBool::new(false));
         let w = watched.clone();
-        let listener = publisher
+        // In the background: it lives as long as the publisher, and is undeclared with it (a
+        // handle dropped after the publisher would report a missing listener at every exit).
+        publisher
             .matching_listener()
             .callback(move |m| w.store(m.matching(), Ordering::Relaxed))
+            .background()
             .await
             .map_err(zerr)?;
-        Ok(ObserverPub {
-            publisher,
-            watched,
-            _listener: listener,
-        })
+        Ok(ObserverPub { publisher, watched })
     }
 
     /// Frames rejected so far, by reason.
@@ -300,7 +322,6 @@ pub const JSON: Encoding = Encoding::APPLICATION_JSON;
 pub struct ObserverPub {
     publisher: zenoh::pubsub::Publisher<'static>,
     watched: Arc<AtomicBool>,
-    _listener: zenoh::matching::MatchingListener<()>,
 }
 
 impl ObserverPub {

@@ -216,47 +216,89 @@ impl FaultProfile {
     /// delays, plus its worst run of losses (random bursts, an outage) times the re-send period,
     /// stay under the bound, all counted in ticks of `dt`.
     pub fn within_bound(&self, comms: &CommsParams, dt: f64) -> bool {
+        self.beyond_bound(comms, dt).is_empty()
+    }
+
+    /// The links on which this profile goes beyond the declared bound, each with its worst case
+    /// in ticks (empty: within the bound).
+    pub fn beyond_bound(&self, comms: &CommsParams, dt: f64) -> Vec<Beyond> {
         if self.is_none() {
-            return true;
+            return Vec::new();
         }
         let ticks = |s: f64| ticks_covering(s, dt);
         let resend = ticks(comms.resend_period).max(1);
         let bound = ticks(comms.max_delay);
         let random_on = |l: Link| self.links.contains(&l) && self.has_random();
-        for l in Link::ALL {
+        let mut out = Vec::new();
+        for link in Link::ALL {
             let outage = self
                 .outages
                 .iter()
-                .filter(|o| o.link == l)
+                .filter(|o| o.link == link)
                 .map(|o| ticks(o.to) - ticks(o.from))
                 .max();
-            if !l.is_radio() {
-                if random_on(l) || outage.is_some() {
-                    return false;
-                }
-                continue;
-            }
-            let mut worst = 0u64;
-            if random_on(l) {
+            // None: no bound at all (losses without a burst cap).
+            let mut worst = Some(0u64);
+            if random_on(link) {
                 if self.drop > 0.0 {
-                    match self.burst {
-                        Some(b) => worst += b as u64 * resend,
-                        None => return false,
-                    }
+                    worst = self.burst.map(|b| b as u64 * resend);
                 }
-                worst += ticks(self.delay_max);
+                worst = worst.map(|w| w.saturating_add(ticks(self.delay_max)));
                 if self.reorder > 0.0 {
-                    worst += ticks(self.reorder_delay);
+                    worst = worst.map(|w| w.saturating_add(ticks(self.reorder_delay)));
                 }
             }
             if let Some(o) = outage {
-                worst += o + resend;
+                worst = worst.map(|w| w.saturating_add(o + resend));
             }
-            if worst > bound {
-                return false;
+            let faulty = random_on(link) || outage.is_some();
+            let beyond = if link.is_radio() {
+                worst.is_none_or(|w| w > bound)
+            } else {
+                faulty
+            };
+            if beyond {
+                out.push(Beyond {
+                    link,
+                    worst_ticks: worst,
+                    bound_ticks: if link.is_radio() { bound } else { 0 },
+                });
             }
         }
-        true
+        out
+    }
+}
+
+/// A link a fault profile takes beyond the declared radio bound (`FaultProfile::beyond_bound`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Beyond {
+    pub link: Link,
+    /// Ticks a message can be held up, re-sends included; `None`: without bound.
+    pub worst_ticks: Option<u64>,
+    /// Ticks `comms.max_delay` allows (0 on the world's links, which the bound does not cover).
+    pub bound_ticks: u64,
+}
+
+impl Beyond {
+    /// One sentence for stderr, naming the link and both figures in ticks.
+    pub fn warning(&self, comms: &CommsParams, dt: f64) -> String {
+        let worst = match self.worst_ticks {
+            Some(w) => format!("hold a message up to {w} ticks ({} s)", w as f64 * dt),
+            None => "lose messages without end (drops with no burst cap)".into(),
+        };
+        if self.link.is_radio() {
+            format!(
+                "warning: the faults on {} can {worst}, beyond the declared radio bound comms.max_delay = {} s ({} ticks at dt {dt} s): the planner's guarantee does not cover this mission (docs/faults.md)",
+                self.link.as_str(),
+                comms.max_delay,
+                self.bound_ticks
+            )
+        } else {
+            format!(
+                "warning: faults on {}, a world link the radio bound does not cover (they can {worst}): the planner's guarantee does not cover this mission (docs/faults.md)",
+                self.link.as_str()
+            )
+        }
     }
 }
 

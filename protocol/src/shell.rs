@@ -107,8 +107,9 @@ pub async fn wait_for_peers(
     peers: &mut PeerWatch,
     need: &[Role],
     timeout: Duration,
-    mission: &str,
+    bus: &Bus,
 ) -> Result<(), ShellError> {
+    let mission = bus.mission.as_str();
     let deadline = Instant::now() + timeout;
     let duplicate = |r: Role| ShellError::Duplicate {
         role: r,
@@ -124,12 +125,14 @@ pub async fn wait_for_peers(
                 let missing: Vec<&str> = need
                     .iter()
                     .filter(|&&r| !peers.has(r))
-                    .map(|r| r.as_str())
+                    .map(|r| r.process_name())
                     .collect();
                 return Err(ShellError::Join(format!(
-                    "timed out after {:.0} s waiting for: {}",
+                    "timed out after {} s waiting for the {} of mission {mission:?} ({}): start {} with the same --mission, reachable at these endpoints, or give a longer --join-timeout",
                     timeout.as_secs_f64(),
-                    missing.join(", ")
+                    missing.join(" and the "),
+                    bus.reach,
+                    if missing.len() == 1 { "it" } else { "them" }
                 )));
             }
         }
@@ -237,7 +240,7 @@ where
     /// Meets the world and the other agent, then takes the mission spec and checks it.
     async fn join(&mut self, bus: &Bus, args: &AgentArgs) -> Result<SpecMsg, Stop> {
         let join = Duration::from_secs_f64(args.join_timeout);
-        wait_for_peers(&mut self.peers, &[Role::World, A::PEER], join, &bus.mission)
+        wait_for_peers(&mut self.peers, &[Role::World, A::PEER], join, bus)
             .await
             .map_err(|e| (e.exit_code(), e.to_string()))?;
         wait_matched(&[&self.cmd, &self.radio, &self.ack, &self.refusal], join)

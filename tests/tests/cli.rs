@@ -30,7 +30,7 @@ fn plan_json_for_the_paper_scenario_is_a_valid_plan() {
     assert!(!segs.is_empty());
     for s in segs {
         for key in [
-            "start", "end", "targets", "length", "slack", "ugv_hop", "ugv_time",
+            "start", "end", "targets", "length", "slack", "budget", "ugv_hop", "ugv_time",
         ] {
             assert!(s.get(key).is_some(), "segment misses {key}");
         }
@@ -38,6 +38,7 @@ fn plan_json_for_the_paper_scenario_is_a_valid_plan() {
         let slack = s["slack"].as_f64().unwrap();
         let length = s["length"].as_f64().unwrap();
         assert!((slack + length - 50.0).abs() < 1e-9, "z_k = U - U_k");
+        assert_eq!(s["budget"], 0.0, "paper budgets nothing");
         assert!(length <= 50.0 + 1e-9);
     }
 

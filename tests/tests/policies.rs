@@ -82,11 +82,32 @@ fn budgets_shape_phase1() {
         let o = tether!(&args);
         assert!(o.status.success(), "{}", stderr(&o));
         let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
-        v["segments"].as_array().unwrap().len()
+        v["segments"].as_array().unwrap().clone()
     };
     let paper = segments(&[]);
     let reserve = segments(&["--policy", "reserve", "--reserve-per-target", "12"]);
-    assert!(reserve > paper, "reserve {reserve} segments, paper {paper}");
+    assert!(
+        reserve.len() > paper.len(),
+        "reserve {} segments, paper {}",
+        reserve.len(),
+        paper.len()
+    );
+    // The budget column: 12 fuel units per target of the segment, never more than its slack.
+    for s in &reserve {
+        let n = s["targets"].as_array().unwrap().len() as f64;
+        let budget = s["budget"].as_f64().unwrap();
+        assert!((budget - 12.0 * n).abs() < 1e-9, "{s}");
+        assert!(budget <= s["slack"].as_f64().unwrap() + 1e-9, "{s}");
+    }
+    let o = tether!(&[
+        "plan",
+        "scenarios/paper.toml",
+        "--policy",
+        "reserve",
+        "--reserve-per-target",
+        "12"
+    ]);
+    assert!(stdout(&o).contains("budget (m)"), "{}", stdout(&o));
 }
 
 #[test]

@@ -3,7 +3,7 @@
 use serde_json::Value;
 use tests::{out_dir, stderr, stdout, summary, tether, workspace_root};
 
-const KEYS: [&str; 19] = [
+const KEYS: [&str; 20] = [
     "status",
     "reason",
     "targets",
@@ -16,6 +16,7 @@ const KEYS: [&str; 19] = [
     "site_updates",
     "backtracks",
     "deferred",
+    "deferred_targets",
     "abandoned",
     "min_fuel",
     "fuel_depletions",
@@ -48,6 +49,22 @@ fn the_paper_mission_completes_with_replanning_and_passes_the_checker() {
     );
     let text = std::fs::read_to_string(&log).unwrap();
     assert!(text.lines().any(|l| l.contains(r#""reason":"backtrack""#)));
+    // deferred counts events, deferred_targets the distinct targets among them.
+    let deferred: std::collections::BTreeSet<u64> = text
+        .lines()
+        .filter(|l| l.contains(r#""kind":"target_deferred""#))
+        .map(|l| {
+            serde_json::from_str::<Value>(l).unwrap()["target"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    assert!(!deferred.is_empty(), "the paper mission defers targets");
+    assert_eq!(s["deferred_targets"], deferred.len() as u64, "{s}");
+    assert!(
+        s["deferred"].as_u64().unwrap() > deferred.len() as u64,
+        "{s}"
+    );
     let c = tether!(&["check", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}{}", stdout(&c), stderr(&c));
     assert!(stdout(&c).contains("check: ok"), "{}", stdout(&c));

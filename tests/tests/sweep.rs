@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use tests::{stderr, stdout, tether};
+use tests::{csv_rows, stderr, stdout, tether};
 
 fn dir(name: &str) -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -49,39 +49,6 @@ fn sweep(out: &Path, extra: &[&str]) -> std::process::Output {
     let o = tether!(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     o
-}
-
-/// runs.csv as rows of column -> value.
-fn rows(path: &Path) -> Vec<HashMap<String, String>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    lines
-        .map(|l| {
-            let f = split_csv(l);
-            assert_eq!(f.len(), header.len(), "{l}");
-            header.iter().cloned().zip(f).collect()
-        })
-        .collect()
-}
-
-/// Splits a CSV line with RFC 4180 quoting (as any CSV reader would).
-fn split_csv(line: &str) -> Vec<String> {
-    let (mut out, mut field, mut quoted) = (Vec::new(), String::new(), false);
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                chars.next();
-                field.push('"');
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => out.push(std::mem::take(&mut field)),
-            (c, _) => field.push(c),
-        }
-    }
-    out.push(field);
-    out
 }
 
 #[test]
@@ -131,7 +98,7 @@ fn a_small_study_writes_every_file_and_compares_the_policies() {
             );
         }
     }
-    let runs = rows(&out.join("runs.csv"));
+    let runs = csv_rows(&out.join("runs.csv"));
     assert_eq!(runs.len(), 120);
     let count = |policy: &str, pred: &dyn Fn(&HashMap<String, String>) -> bool| {
         runs.iter()
@@ -406,7 +373,7 @@ fn each_row_is_what_tether_sim_gives() {
     let out = dir("rows");
     let scen = dir("rows_scenarios");
     sweep(&out, &["--write-scenarios", scen.to_str().unwrap()]);
-    let runs = rows(&out.join("runs.csv"));
+    let runs = csv_rows(&out.join("runs.csv"));
     // A few rows of every policy, across the grid.
     for r in runs.iter().step_by(7) {
         let file = scen.join(format!(

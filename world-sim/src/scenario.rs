@@ -408,6 +408,17 @@ impl Scenario {
         })
     }
 
+    /// One warning per link on which the scenario's faults go beyond its declared radio bound
+    /// (`comms.max_delay`, counted in ticks): the planner's guarantee does not cover them.
+    pub fn bound_warnings(&self) -> Vec<String> {
+        let comms = &self.params.comms;
+        self.faults
+            .beyond_bound(comms, self.sim.dt)
+            .iter()
+            .map(|b| b.warning(comms, self.sim.dt))
+            .collect()
+    }
+
     /// The hidden processing cost (fuel units) of every target, drawn from the model with the
     /// scenario's seed. Only the world may call this.
     pub fn draw_costs(&self) -> Vec<f64> {

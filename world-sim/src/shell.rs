@@ -84,6 +84,9 @@ pub async fn run_role(args: WorldArgs) -> u8 {
     if !(args.rtf.is_finite() && args.rtf > 0.0) {
         return usage(format!("--rtf must be a positive number, got {}", args.rtf));
     }
+    for w in scenario.bound_warnings() {
+        protocol::say!("world-sim: {w}");
+    }
     match &args.events {
         Some(path) => match std::fs::File::create(path) {
             Ok(f) => {
@@ -150,7 +153,7 @@ impl WorldIo {
     /// Waits for both agents and for every publisher to be matched.
     async fn join(&mut self, bus: &Bus, timeout: Duration) -> Result<(), u8> {
         let need = [Role::Uav, Role::Ugv];
-        if let Err(e) = wait_for_peers(&mut self.peers, &need, timeout, &bus.mission).await {
+        if let Err(e) = wait_for_peers(&mut self.peers, &need, timeout, bus).await {
             protocol::say!("world-sim: {e}");
             return Err(e.exit_code());
         }

@@ -26,7 +26,10 @@ pub struct Summary {
     pub site_updates: u64,
     /// Backtracking episodes: a maximal run of ticks in which the site moves back counts once.
     pub backtracks: u64,
+    /// `target_deferred` events: a target deferred three times counts three times.
     pub deferred: u64,
+    /// Distinct targets deferred at least once.
+    pub deferred_targets: u64,
     pub abandoned: u64,
     /// fuel units, the lowest the UAV's tank went.
     pub min_fuel: f64,
@@ -54,6 +57,7 @@ impl Summary {
             site_updates: 0,
             backtracks: 0,
             deferred: 0,
+            deferred_targets: 0,
             abandoned: 0,
             min_fuel: 0.0,
             fuel_depletions: 0,
@@ -73,6 +77,8 @@ pub struct Counters {
     pub backtracks: u64,
     pub last_backtrack_tick: Option<u64>,
     pub deferred: u64,
+    /// Targets deferred at least once (bounded by the target count).
+    pub deferred_set: std::collections::BTreeSet<usize>,
     pub abandoned: u64,
     pub min_fuel: f64,
     pub fuel_depletions: u64,

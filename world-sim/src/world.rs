@@ -472,6 +472,7 @@ impl World {
                 to_segment,
             } => {
                 self.counters.deferred += 1;
+                self.counters.deferred_set.insert(*target);
                 sink.emit(
                     t,
                     Event::TargetDeferred {
@@ -539,6 +540,7 @@ impl World {
             site_updates: c.site_updates,
             backtracks: c.backtracks,
             deferred: c.deferred,
+            deferred_targets: c.deferred_set.len() as u64,
             abandoned: c.abandoned,
             min_fuel: c.min_fuel,
             fuel_depletions: c.fuel_depletions,

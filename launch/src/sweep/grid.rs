@@ -7,6 +7,7 @@
 //! paired. Runs are numbered in one fixed order, which is what makes shards, merges and any
 //! thread count give the same files.
 
+use super::base::FileBase;
 use planner_core::{Policy, SplitMix64};
 
 /// One point of the grid (the fixed parameters live in [`Fixed`]).
@@ -29,8 +30,11 @@ pub struct Fixed {
     /// s per tick.
     pub dt: f64,
     /// The declared priors (expected cost, reserve) as a multiple of the true figures: 1 is an
-    /// operator who knows the cost model, 0.5 one who expects half of it.
-    pub prior_bias: f64,
+    /// operator who knows the cost model, 0.5 one who expects half of it. `None` (a user's
+    /// scenario as the base, no `--prior-bias`): the file's own `[planner]` priors.
+    pub prior_bias: Option<f64>,
+    /// The base file's `seed`, mixed into every mission's seed (`None` for the built-in square).
+    pub base_seed: Option<u64>,
 }
 
 /// The axes of a study.
@@ -42,7 +46,12 @@ pub struct Grid {
     pub cost_scale: Vec<f64>,
     pub seeds: u32,
     pub policies: Vec<Policy>,
+    /// The policy the others are paired against (one of `policies`).
+    pub baseline: Policy,
     pub fixed: Fixed,
+    /// A user's scenario the missions are made from; `None`: the built-in square of the paper's
+    /// vehicles (`scenario::scenario_toml`).
+    pub base: Option<Box<FileBase>>,
 }
 
 /// One run: a mission and a policy, with its place in the study's order.
@@ -101,18 +110,32 @@ impl Grid {
     }
 }
 
-/// The scenario seed of a mission: a hash of the cell, the area and the seed index — never the
-/// policy, the tick or the priors, so studies that vary only those fly the same missions.
+/// The baseline when none is given: `paper` if flown, else the first policy.
+pub fn default_baseline(policies: &[Policy]) -> Policy {
+    if policies.contains(&Policy::Paper) {
+        Policy::Paper
+    } else {
+        policies[0]
+    }
+}
+
+/// The scenario seed of a mission: a hash of the cell, the area, the base file's seed (if any)
+/// and the seed index — never the policy, the tick or the priors, so studies that vary only
+/// those fly the same missions.
 pub fn mission_seed(cell: &Cell, fixed: &Fixed, seed_index: u32) -> u64 {
     let mut h = SplitMix64::new(0x7e7e_5eed);
-    for word in [
+    let words = [
         cell.targets as u64,
         cell.capacity.to_bits(),
         cell.ratio.to_bits(),
         cell.cost_scale.to_bits(),
         fixed.area.to_bits(),
-        seed_index as u64,
-    ] {
+    ];
+    for word in words
+        .into_iter()
+        .chain(fixed.base_seed)
+        .chain([seed_index as u64])
+    {
         h = SplitMix64::new(h.next_u64() ^ word);
     }
     // Scenario seeds are u64, but keep them readable in CSVs and on command lines.
@@ -292,11 +315,14 @@ mod tests {
             cost_scale: vec![0.25],
             seeds: 3,
             policies: vec![Policy::Paper, Policy::Tether],
+            baseline: Policy::Paper,
             fixed: Fixed {
                 area: 50.0,
                 dt: 0.1,
-                prior_bias: 1.0,
+                prior_bias: Some(1.0),
+                base_seed: None,
             },
+            base: None,
         };
         let runs = g.runs();
         assert_eq!(runs.len(), 2 * 2 * 3 * 2);

@@ -6,18 +6,23 @@
 //! record the canonical command (not the flags as typed), so shards merged give the same bytes
 //! as one run.
 
+mod base;
 mod checkpoint;
-mod grid;
+pub(crate) mod grid;
 mod plots;
-mod record;
+pub(crate) mod record;
 mod scenario;
-mod stats;
+pub(crate) mod stats;
 mod study;
 
+use base::FileBase;
+pub use base::Given;
 use checkpoint::Checkpoint;
-use grid::{Fixed, Grid, RunSpec, Shard, mission_seed, parse_axis, parse_policies};
+use grid::{
+    Fixed, Grid, RunSpec, Shard, default_baseline, mission_seed, parse_axis, parse_policies,
+};
 use record::Record;
-use scenario::scenario_toml;
+use scenario::mission_toml;
 use study::Study;
 
 use crate::cli::{Cli, Command, SweepArgs};
@@ -41,6 +46,9 @@ pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
         return merge(args, out);
     }
     let grid = grid_of(args).map_err(CliError::Input)?;
+    for note in notes(&grid) {
+        eprintln!("{note}");
+    }
     let shard = match args.shard.as_deref() {
         Some("slurm") => Shard::from_slurm(|k| std::env::var(k).ok()).map_err(CliError::Input)?,
         Some(s) => Shard::parse(s).map_err(CliError::Input)?,
@@ -73,7 +81,7 @@ pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
         .build()
         .map_err(|e| CliError::Input(format!("--threads: {e}")))?;
     let start = Instant::now();
-    let flown = fly_all(&pool, &grid, &runs, &checkpoint).map_err(CliError::Input)?;
+    let flown = fly_all(&pool, &grid, &runs, Some(&checkpoint)).map_err(CliError::Input)?;
     let wall = start.elapsed().as_secs_f64();
     let mut records: Vec<Record> = checkpoint.done.values().cloned().collect();
     records.extend(flown);
@@ -94,10 +102,10 @@ pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
     let missions = runs.len() as f64 / policies as f64;
     writeln!(
         out,
-        "{} runs ({} missions x {} policies) in {:.1} s on {} threads: {:.1} missions/s, {:.1} runs/s",
-        runs.len(),
-        missions,
-        policies,
+        "{} ({} x {}) in {:.1} s on {} threads: {:.1} missions/s, {:.1} runs/s",
+        plural(runs.len(), "run"),
+        plural(missions as usize, "mission"),
+        plural(policies, "policy"),
         wall,
         pool.current_num_threads(),
         missions / wall,
@@ -106,12 +114,12 @@ pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
     Ok(EXIT_OK)
 }
 
-/// Flies `runs` in parallel, each finished one appended to the checkpoint at once.
-fn fly_all(
+/// Flies `runs` in parallel, each finished one appended to the checkpoint (if any) at once.
+pub(crate) fn fly_all(
     pool: &rayon::ThreadPool,
     grid: &Grid,
     runs: &[RunSpec],
-    checkpoint: &Checkpoint,
+    checkpoint: Option<&Checkpoint>,
 ) -> Result<Vec<Record>, String> {
     let bar = ProgressBar::new(runs.len() as u64);
     bar.set_style(
@@ -125,7 +133,9 @@ fn fly_all(
         runs.par_iter()
             .map(|r| {
                 let rec = fly(grid, r)?;
-                checkpoint.record(&rec)?;
+                if let Some(c) = checkpoint {
+                    c.record(&rec)?;
+                }
                 bar.inc(1);
                 Ok(rec)
             })
@@ -184,26 +194,144 @@ fn claim_out(dir: &Path, study: &Study) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The grid the flags describe (defaults: the paper's study).
+/// The grid the flags describe (defaults: the paper's study; with `--scenario`, the file's own
+/// values).
 pub fn grid_of(args: &SweepArgs) -> Result<Grid, String> {
-    let axis = |flag: &str, v: &Option<String>, default: &str| {
-        parse_axis(flag, v.as_deref().unwrap_or(default))
+    grid_with_priors(args, None, None)
+}
+
+/// As [`grid_of`], with `planner.expected_cost` and `planner.reserve_per_target` set in every
+/// mission of a `--scenario` study (`tether compare`'s policy flags).
+pub fn grid_with_priors(
+    args: &SweepArgs,
+    expected_cost: Option<f64>,
+    reserve_per_target: Option<f64>,
+) -> Result<Grid, String> {
+    let given = Given {
+        targets: args.targets.is_some(),
+        capacity: args.capacity.is_some(),
+        ratio: args.ratio.is_some(),
+        cost_scale: args.cost_scale.is_some(),
+        dt: args.dt.is_some(),
+        expected_cost,
+        reserve_per_target,
     };
-    let targets = axis("--targets", &args.targets, DEFAULT_TARGETS)?
-        .into_iter()
-        .map(|t| {
-            if (1.0..=100_000.0).contains(&t) && t.fract() == 0.0 {
-                Ok(t as u32)
-            } else {
-                Err(format!(
-                    "--targets: {t} is not a whole number of targets in 1..=100000"
-                ))
+    let base = match &args.scenario {
+        Some(path) => {
+            if args.area.is_some() {
+                return Err("--area: with --scenario the area is the scenario file's".into());
             }
-        })
-        .collect::<Result<Vec<u32>, String>>()?;
-    let capacity = axis("--capacity", &args.capacity, DEFAULT_CAPACITY)?;
-    let ratio = axis("--ratio", &args.ratio, DEFAULT_RATIO)?;
-    let cost_scale = axis("--cost-scale", &args.cost_scale, DEFAULT_COST_SCALE)?;
+            Some(Box::new(FileBase::load(path, given)?))
+        }
+        None => None,
+    };
+    let prior_bias = match (args.prior_bias, &base) {
+        (Some(b), _) => Some(b),
+        (None, Some(_)) => None,
+        (None, None) => Some(1.0),
+    };
+    let (area, dt, base_seed) = match &base {
+        Some(b) => (
+            b.scenario.area.width,
+            args.dt.unwrap_or(b.scenario.sim.dt),
+            Some(b.scenario.seed),
+        ),
+        None => (args.area.unwrap_or(50.0), args.dt.unwrap_or(0.1), None),
+    };
+    let fixed = Fixed {
+        area,
+        dt,
+        prior_bias,
+        base_seed,
+    };
+    check_fixed(&fixed)?;
+    let seeds = args.seeds.unwrap_or(10);
+    if seeds == 0 {
+        return Err("--seeds must be at least 1".into());
+    }
+    let policies = parse_policies(args.policy.as_deref().unwrap_or(DEFAULT_POLICIES))?;
+    let baseline = args.baseline.unwrap_or_else(|| default_baseline(&policies));
+    if !policies.contains(&baseline) {
+        return Err(format!(
+            "--baseline {baseline} is not among the policies flown (--policy {})",
+            policies
+                .iter()
+                .map(|p| p.as_str())
+                .collect::<Vec<_>>()
+                .join(",")
+        ));
+    }
+    let mut grid = grid_with(args, base, policies, seeds, fixed)?;
+    grid.baseline = baseline;
+    check_missions(&grid)?;
+    Ok(grid)
+}
+
+fn check_fixed(f: &Fixed) -> Result<(), String> {
+    if let Some(b) = f.prior_bias.filter(|b| !(b.is_finite() && *b >= 0.0)) {
+        return Err(format!(
+            "--prior-bias must be a non-negative factor, got {b}"
+        ));
+    }
+    if !(f.area.is_finite() && f.area > 0.0) {
+        return Err(format!(
+            "--area must be a positive number of metres, got {}",
+            f.area
+        ));
+    }
+    if !(f.dt.is_finite() && f.dt > 0.0) {
+        return Err(format!(
+            "--dt must be a positive number of seconds, got {}",
+            f.dt
+        ));
+    }
+    Ok(())
+}
+
+/// The axes: each as given, else the base file's own value, else the paper study's default.
+fn grid_with(
+    args: &SweepArgs,
+    base: Option<Box<FileBase>>,
+    policies: Vec<planner_core::Policy>,
+    seeds: u32,
+    fixed: Fixed,
+) -> Result<Grid, String> {
+    let own = base.as_ref().map(|b| b.own_cell());
+    let axis = |flag: &str, v: &Option<String>, default: &str, own: Option<f64>| match (v, own) {
+        (Some(text), _) => parse_axis(flag, text),
+        (None, Some(x)) => Ok(vec![x]),
+        (None, None) => parse_axis(flag, default),
+    };
+    let targets = axis(
+        "--targets",
+        &args.targets,
+        DEFAULT_TARGETS,
+        own.map(|c| c.targets as f64),
+    )?
+    .into_iter()
+    .map(|t| {
+        if (1.0..=100_000.0).contains(&t) && t.fract() == 0.0 {
+            Ok(t as u32)
+        } else {
+            Err(format!(
+                "--targets: {t} is not a whole number of targets in 1..=100000"
+            ))
+        }
+    })
+    .collect::<Result<Vec<u32>, String>>()?;
+    let capacity = axis(
+        "--capacity",
+        &args.capacity,
+        DEFAULT_CAPACITY,
+        own.map(|c| c.capacity),
+    )?;
+    let ratio = axis("--ratio", &args.ratio, DEFAULT_RATIO, own.map(|c| c.ratio))?;
+    let cost_scale = axis(
+        "--cost-scale",
+        &args.cost_scale,
+        DEFAULT_COST_SCALE,
+        own.map(|c| c.cost_scale),
+    )?;
     for (flag, values) in [("--capacity", &capacity), ("--ratio", &ratio)] {
         if let Some(v) = values.iter().find(|v| **v <= 0.0) {
             return Err(format!("{flag}: {v} must be positive"));
@@ -212,52 +340,51 @@ pub fn grid_of(args: &SweepArgs) -> Result<Grid, String> {
     if let Some(v) = cost_scale.iter().find(|v| **v < 0.0) {
         return Err(format!("--cost-scale: {v} must not be negative"));
     }
-    let seeds = args.seeds.unwrap_or(10);
-    if seeds == 0 {
-        return Err("--seeds must be at least 1".into());
-    }
-    let policies = parse_policies(args.policy.as_deref().unwrap_or(DEFAULT_POLICIES))?;
-    let area = args.area.unwrap_or(50.0);
-    let prior_bias = args.prior_bias.unwrap_or(1.0);
-    if !(prior_bias.is_finite() && prior_bias >= 0.0) {
-        return Err(format!(
-            "--prior-bias must be a non-negative factor, got {prior_bias}"
-        ));
-    }
-    let dt = args.dt.unwrap_or(0.1);
-    if !(area.is_finite() && area > 0.0) {
-        return Err(format!(
-            "--area must be a positive number of metres, got {area}"
-        ));
-    }
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(format!(
-            "--dt must be a positive number of seconds, got {dt}"
-        ));
-    }
-    let grid = Grid {
+    Ok(Grid {
         targets,
         capacity,
         ratio,
         cost_scale,
+        baseline: default_baseline(&policies),
         seeds,
         policies,
-        fixed: Fixed {
-            area,
-            dt,
-            prior_bias,
-        },
-    };
-    // Catch a grid the scenario rules refuse before flying any of it.
+        fixed,
+        base,
+    })
+}
+
+/// Catches a grid the scenario rules or a policy refuse before flying any of it: the first
+/// cell's mission under every policy.
+fn check_missions(grid: &Grid) -> Result<(), String> {
     let cell = grid.cells()[0];
-    let text = scenario_toml(&cell, &grid.fixed, 0, 1, grid.policies[0]);
-    Scenario::from_toml_str(&text, "the sweep's scenario").map_err(|e| e.to_string())?;
-    Ok(grid)
+    for &policy in &grid.policies {
+        let text = mission_toml(grid, &cell, 0, 1, policy);
+        let s =
+            Scenario::from_toml_str(&text, "the sweep's scenario").map_err(|e| e.to_string())?;
+        s.params.planner.check_declared().map_err(|e| {
+            format!("{e}; in a study, --prior-bias B declares B times the cost model's mean and largest cost")
+        })?;
+    }
+    Ok(())
+}
+
+/// Notes on a grid that is flown as given but outside what the paper studied.
+pub fn notes(grid: &Grid) -> Vec<String> {
+    grid.ratio
+        .iter()
+        .filter(|r| !(0.2..=1.0).contains(*r))
+        .map(|r| {
+            format!(
+                "note: ratio {r} is outside the paper's range 0.2-1.0 (the UGV {} the UAV); flown as given",
+                if *r > 1.0 { "faster than" } else { "far slower than" }
+            )
+        })
+        .collect()
 }
 
 /// Flies one run (a mission the planner refuses is a failed run, not an error).
 fn fly(grid: &Grid, r: &RunSpec) -> Result<Record, String> {
-    let text = scenario_toml(&r.cell, &grid.fixed, r.seed_index, r.seed, r.policy);
+    let text = mission_toml(grid, &r.cell, r.seed_index, r.seed, r.policy);
     let scenario = Scenario::from_toml_str(&text, &scenario::file_name(&r.cell, r.seed_index))
         .map_err(|e| e.to_string())?;
     let summary = match run_mission(&scenario, &mut NullSink) {
@@ -286,29 +413,62 @@ fn axis_text(values: &[f64]) -> String {
     list()
 }
 
-/// The command that reproduces the study, flags in a fixed order and defaults spelled out.
+/// The command that reproduces the study, flags in a fixed order and defaults spelled out (with
+/// `--scenario`, only the axes given: the others are the file's).
 pub fn canonical_command(g: &Grid) -> String {
     let targets: Vec<f64> = g.targets.iter().map(|&t| t as f64).collect();
-    format!(
-        "tether sweep --targets {} --capacity {} --ratio {} --cost-scale {} --seeds {} --policy {} --area {} --dt {} --prior-bias {}",
-        axis_text(&targets),
-        axis_text(&g.capacity),
-        axis_text(&g.ratio),
-        axis_text(&g.cost_scale),
-        g.seeds,
-        g.policies
-            .iter()
-            .map(|p| p.as_str())
-            .collect::<Vec<_>>()
-            .join(","),
-        g.fixed.area,
-        g.fixed.dt,
-        g.fixed.prior_bias
-    )
+    let policies = g
+        .policies
+        .iter()
+        .map(|p| p.as_str())
+        .collect::<Vec<_>>()
+        .join(",");
+    let baseline = if g.baseline == default_baseline(&g.policies) {
+        String::new()
+    } else {
+        format!(" --baseline {}", g.baseline)
+    };
+    let Some(base) = &g.base else {
+        return format!(
+            "tether sweep --targets {} --capacity {} --ratio {} --cost-scale {} --seeds {} --policy {}{baseline} --area {} --dt {} --prior-bias {}",
+            axis_text(&targets),
+            axis_text(&g.capacity),
+            axis_text(&g.ratio),
+            axis_text(&g.cost_scale),
+            g.seeds,
+            policies,
+            g.fixed.area,
+            g.fixed.dt,
+            g.fixed.prior_bias.unwrap_or(1.0)
+        );
+    };
+    let given = base.given;
+    let mut s = format!("tether sweep --scenario {}", base.path.display());
+    for (on, flag, values) in [
+        (given.targets, "--targets", &targets),
+        (given.capacity, "--capacity", &g.capacity),
+        (given.ratio, "--ratio", &g.ratio),
+        (given.cost_scale, "--cost-scale", &g.cost_scale),
+    ] {
+        if on {
+            s.push_str(&format!(" {flag} {}", axis_text(values)));
+        }
+    }
+    s.push_str(&format!(
+        " --seeds {} --policy {policies}{baseline}",
+        g.seeds
+    ));
+    if given.dt {
+        s.push_str(&format!(" --dt {}", g.fixed.dt));
+    }
+    if let Some(b) = g.fixed.prior_bias {
+        s.push_str(&format!(" --prior-bias {b}"));
+    }
+    s
 }
 
 /// runs.csv: the header row, then one row per run in the study's order.
-fn runs_csv(records: &[Record]) -> String {
+pub(crate) fn runs_csv(records: &[Record]) -> String {
     let mut s = record::COLUMNS.join(",");
     s.push('\n');
     for r in records {
@@ -329,23 +489,26 @@ fn write_outputs(
     let command = &study.command;
     let mut s = stats::SUMMARY_COLUMNS.to_string();
     s.push('\n');
-    s.push_str(&stats::summary_rows(records, &g.policies));
+    s.push_str(&stats::summary_rows(records, &g.policies, g.baseline));
     write_file(&dir.join("summary.csv"), &s)?;
     let mut p = stats::PAIRED_COLUMNS.to_string();
     p.push('\n');
-    p.push_str(&stats::paired_rows(records, &g.policies));
+    p.push_str(&stats::paired_rows(records, &g.policies, g.baseline));
     write_file(&dir.join("paired.csv"), &p)?;
     let footer = format!(
-        "tether {} · dt {} s · {} missions\n{command}",
+        "tether {} · dt {} s · {}\n{command}",
         protocol::VERSION,
         g.fixed.dt,
-        g.missions()
+        plural(g.missions(), "mission")
     );
     for spec in &plots::PLOTS {
         let svg = plots::plot_svg(records, &g.policies, spec, &footer).map_err(CliError::Input)?;
         write_file(&dir.join(spec.file), &svg)?;
     }
-    let table = stats::headline_table(&stats::headlines(records, &g.policies));
+    let table = stats::headline_table(
+        &stats::headlines(records, &g.policies, g.baseline),
+        g.baseline,
+    );
     write!(out, "{table}")?;
     writeln!(
         out,
@@ -354,6 +517,15 @@ fn write_outputs(
         plots::PLOTS.len()
     )?;
     Ok(())
+}
+
+/// `1 mission`, `2 missions`; `1 policy`, `2 policies`.
+pub fn plural(n: usize, one: &str) -> String {
+    match (n, one.strip_suffix('y')) {
+        (1, _) => format!("1 {one}"),
+        (_, Some(stem)) => format!("{n} {stem}ies"),
+        _ => format!("{n} {one}s"),
+    }
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
@@ -367,7 +539,7 @@ fn write_scenarios(g: &Grid, dir: &Path) -> Result<(), CliError> {
     for cell in g.cells() {
         for i in 0..g.seeds {
             let seed = mission_seed(&cell, &g.fixed, i);
-            let text = scenario_toml(&cell, &g.fixed, i, seed, planner_core::Policy::Paper);
+            let text = mission_toml(g, &cell, i, seed, planner_core::Policy::Paper);
             write_file(&dir.join(scenario::file_name(&cell, i)), &text)?;
         }
     }
@@ -478,6 +650,15 @@ fn merge(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
             )));
         }
     };
+    if !Study::new(&grid, first.shard).same_study(&first.study) {
+        return Err(CliError::Input(format!(
+            "{}: the study's scenario file {} changed since the shards were flown",
+            first.dir.join(study::FILE).display(),
+            grid.base
+                .as_ref()
+                .map_or(String::new(), |b| b.path.display().to_string())
+        )));
+    }
     let mut records: Vec<Record> = files.into_iter().flat_map(|f| f.records).collect();
     records.sort_by_key(|r| r.run);
     let total = grid.missions() * grid.policies.len();

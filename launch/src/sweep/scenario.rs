@@ -8,7 +8,7 @@
 //! 2..12 for C = 50 at scale 0.24); the operator declares their mean (`expected_cost`) and
 //! their maximum (`reserve_per_target`) as public priors.
 
-use super::grid::{Cell, Fixed};
+use super::grid::{Cell, Fixed, Grid};
 use planner_core::Policy;
 use std::fmt::Write;
 
@@ -23,7 +23,28 @@ pub const UGV_TURN_RATE: f64 = 0.4;
 /// The smallest cost as a fraction of the largest.
 pub const MIN_COST_SHARE: f64 = 1.0 / 6.0;
 
-/// The scenario text of a mission flown with `policy`.
+/// The scenario text of a mission of `grid` flown with `policy`: from the base file when the
+/// study has one, else the built-in square.
+pub fn mission_toml(
+    grid: &Grid,
+    cell: &Cell,
+    seed_index: u32,
+    seed: u64,
+    policy: Policy,
+) -> String {
+    match &grid.base {
+        Some(base) => base.mission_toml(cell, &grid.fixed, seed, policy),
+        None => scenario_toml(cell, &grid.fixed, seed_index, seed, policy),
+    }
+}
+
+/// Fuel units, the smallest and largest cost of the uniform model a cell's cost scale gives.
+pub fn uniform_costs(cell: &Cell) -> (f64, f64) {
+    let max_cost = cell.cost_scale * cell.capacity;
+    (max_cost * MIN_COST_SHARE, max_cost)
+}
+
+/// The scenario text of a mission of the built-in square flown with `policy`.
 pub fn scenario_toml(
     cell: &Cell,
     fixed: &Fixed,
@@ -32,8 +53,7 @@ pub fn scenario_toml(
     policy: Policy,
 ) -> String {
     let c = cell.capacity;
-    let max_cost = cell.cost_scale * c;
-    let min_cost = max_cost * MIN_COST_SHARE;
+    let (min_cost, max_cost) = uniform_costs(cell);
     let mean_cost = (min_cost + max_cost) / 2.0;
     let a = fixed.area;
     let n = cell.targets as f64;
@@ -73,8 +93,8 @@ pub fn scenario_toml(
     let _ = writeln!(
         s,
         "\n[planner]\npolicy = \"{policy}\"\nexpected_cost = {:?}\nreserve_per_target = {:?}",
-        mean_cost * fixed.prior_bias,
-        max_cost * fixed.prior_bias
+        mean_cost * fixed.prior_bias.unwrap_or(1.0),
+        max_cost * fixed.prior_bias.unwrap_or(1.0)
     );
     let _ = writeln!(s, "\n[sim]\ndt = {:?}\nmax_time = {max_time:?}", fixed.dt);
     s

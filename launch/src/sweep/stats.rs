@@ -1,6 +1,6 @@
 //! Means, standard deviations and 95% confidence intervals, per cell and policy (summary.csv)
 //! and per policy over the whole study (the headline table), with paired differences against
-//! `paper` on the same missions.
+//! a baseline policy (`paper` by default) on the same missions.
 
 use super::record::{Record, quote};
 use planner_core::Policy;
@@ -14,7 +14,7 @@ pub struct Stat {
     pub mean: f64,
     /// Sample standard deviation (n - 1); 0 for one value.
     pub std: f64,
-    /// Half-width of the 95% confidence interval of the mean (Student's t).
+    /// Half-width of the 95% confidence interval of the mean (Student's t); NaN for one value.
     pub ci95: f64,
 }
 
@@ -31,10 +31,11 @@ impl Stat {
         } else {
             0.0
         };
+        // One value gives no interval: NaN, a blank field in the CSVs.
         let ci95 = if n > 1 {
             t975(n - 1) * std / (n as f64).sqrt()
         } else {
-            0.0
+            f64::NAN
         };
         Some(Stat { n, mean, std, ci95 })
     }
@@ -111,11 +112,11 @@ fn group<'a>(records: &'a [Record], policies: &[Policy]) -> Groups<'a> {
     Groups { cells, heads }
 }
 
-/// Paired differences of mission time (s) of `policy` against `paper`, over the missions both
-/// completed.
-fn paired(of: &[&Record], paper: &[&Record]) -> Option<Stat> {
+/// Paired differences of mission time (s) of `policy` against the baseline's runs `base`, over
+/// the missions both completed.
+fn paired(of: &[&Record], base: &[&Record]) -> Option<Stat> {
     // Within a cell a mission is its seed index.
-    let base: BTreeMap<u32, f64> = paper
+    let base: BTreeMap<u32, f64> = base
         .iter()
         .filter(|r| r.completed())
         .map(|r| (r.seed_index, r.mission_time))
@@ -133,14 +134,15 @@ uav_distance_mean,uav_distance_std,uav_distance_ci95,\
 backtracks_mean,backtracks_std,backtracks_ci95,\
 reassignments_mean,reassignments_std,reassignments_ci95,\
 rendezvous_mean,rendezvous_std,rendezvous_ci95,\
-paired_runs,mission_time_vs_paper_mean,mission_time_vs_paper_ci95";
+paired_runs,mission_time_vs_paper_mean,mission_time_vs_paper_ci95,baseline";
 
-/// The rows of summary.csv (without its header lines).
-pub fn summary_rows(records: &[Record], policies: &[Policy]) -> String {
+/// The rows of summary.csv (without its header lines). The `vs_paper` columns pair with
+/// `baseline` (named in the last column; `paper` unless `--baseline` says otherwise).
+pub fn summary_rows(records: &[Record], policies: &[Policy], baseline: Policy) -> String {
     let g = group(records, policies);
     let mut out = String::new();
     for (cell, head) in g.cells.iter().zip(&g.heads) {
-        let paper = cell.get(&Policy::Paper);
+        let paper = cell.get(&baseline);
         for (&policy, rs) in cell {
             let runs = rs.len();
             let completed: Vec<&&Record> = rs.iter().filter(|r| r.completed()).collect();
@@ -174,12 +176,13 @@ pub fn summary_rows(records: &[Record], policies: &[Policy]) -> String {
                 rs.iter().map(|r| r.rendezvous as f64),
             )));
             match paper
-                .filter(|_| policy != Policy::Paper)
+                .filter(|_| policy != baseline)
                 .and_then(|p| paired(rs, p))
             {
                 Some(d) => f.extend([d.n.to_string(), r(d.mean), r(d.ci95)]),
                 None => f.extend([String::new(), String::new(), String::new()]),
             }
+            f.push(baseline.to_string());
             let _ = writeln!(
                 out,
                 "{}",
@@ -195,6 +198,7 @@ pub fn summary_rows(records: &[Record], policies: &[Policy]) -> String {
 pub struct Headline {
     pub policy: Policy,
     pub runs: usize,
+    pub completed: usize,
     pub success_rate: f64,
     pub depletions: u64,
     /// s, over completed runs.
@@ -202,20 +206,20 @@ pub struct Headline {
     pub backtracks: Option<Stat>,
     pub reassignments: Option<Stat>,
     pub rendezvous: Option<Stat>,
-    /// Paired with `paper` over missions both completed: mission time difference (s), and the
-    /// same as a percentage of paper's time.
-    pub vs_paper: Option<Stat>,
-    pub vs_paper_pct: Option<Stat>,
-    /// Missions where this policy completed and paper did not, and the other way round.
+    /// Paired with the baseline over missions both completed: mission time difference (s), and
+    /// the same as a percentage of the baseline's time.
+    pub vs_base: Option<Stat>,
+    pub vs_base_pct: Option<Stat>,
+    /// Missions where this policy completed and the baseline did not, and the other way round.
     pub only_this: usize,
-    pub only_paper: usize,
+    pub only_base: usize,
 }
 
-pub fn headlines(records: &[Record], policies: &[Policy]) -> Vec<Headline> {
+pub fn headlines(records: &[Record], policies: &[Policy], baseline: Policy) -> Vec<Headline> {
     let mission = |r: &Record| r.run / policies.len();
     let paper: BTreeMap<usize, &Record> = records
         .iter()
-        .filter(|r| r.policy == Policy::Paper)
+        .filter(|r| r.policy == baseline)
         .map(|r| (mission(r), r))
         .collect();
     policies
@@ -230,20 +234,21 @@ pub fn headlines(records: &[Record], policies: &[Policy]) -> Vec<Headline> {
                     (r.completed() && p.completed()).then_some((r.mission_time, p.mission_time))
                 })
                 .collect();
-            let has_paper = !paper.is_empty() && policy != Policy::Paper;
+            let has_paper = !paper.is_empty() && policy != baseline;
             Headline {
                 policy,
                 runs: rs.len(),
+                completed: done.len(),
                 success_rate: done.len() as f64 / rs.len().max(1) as f64,
                 depletions: rs.iter().map(|r| r.fuel_depletions).sum(),
                 mission_time: Stat::of(done.iter().map(|r| r.mission_time)),
                 backtracks: Stat::of(rs.iter().map(|r| r.backtracks as f64)),
                 reassignments: Stat::of(rs.iter().map(|r| r.reassignments() as f64)),
                 rendezvous: Stat::of(rs.iter().map(|r| r.rendezvous as f64)),
-                vs_paper: has_paper
+                vs_base: has_paper
                     .then(|| Stat::of(pairs.iter().map(|(a, b)| a - b)))
                     .flatten(),
-                vs_paper_pct: has_paper
+                vs_base_pct: has_paper
                     .then(|| Stat::of(pairs.iter().map(|(a, b)| 100.0 * (a - b) / b)))
                     .flatten(),
                 only_this: rs
@@ -252,7 +257,7 @@ pub fn headlines(records: &[Record], policies: &[Policy]) -> Vec<Headline> {
                         r.completed() && paper.get(&mission(r)).is_some_and(|p| !p.completed())
                     })
                     .count(),
-                only_paper: rs
+                only_base: rs
                     .iter()
                     .filter(|r| {
                         !r.completed() && paper.get(&mission(r)).is_some_and(|p| p.completed())
@@ -263,22 +268,28 @@ pub fn headlines(records: &[Record], policies: &[Policy]) -> Vec<Headline> {
         .collect()
 }
 
-/// The headline table as Markdown (what the README's results section shows).
-pub fn headline_table(h: &[Headline]) -> String {
-    let mut s = String::from(
-        "| policy | runs | success | fuel depletions | mission time (s) | vs paper, paired | replans / mission | reassignments / mission | rendezvous / mission |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+/// The headline table as Markdown (what the README's results section shows). A mean of one
+/// value has no confidence interval: it is printed alone.
+pub fn headline_table(h: &[Headline], baseline: Policy) -> String {
+    let mut s = format!(
+        "| policy | runs | success | fuel depletions | mission time (s) | vs {baseline}, paired | replans / mission | reassignments / mission | rendezvous / mission |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let m = |x: Option<Stat>, d: usize| {
         x.map_or("-".to_string(), |s| {
-            format!("{:.*} ± {:.*}", d, s.mean, d, s.ci95)
+            if s.ci95.is_finite() {
+                format!("{:.*} ± {:.*}", d, s.mean, d, s.ci95)
+            } else {
+                format!("{:.*}", d, s.mean)
+            }
         })
     };
     for x in h {
-        let vs = match (x.vs_paper, x.vs_paper_pct) {
-            (Some(a), Some(p)) => format!(
+        let vs = match (x.vs_base, x.vs_base_pct) {
+            (Some(a), Some(p)) if p.ci95.is_finite() => format!(
                 "{:+.1} s ({:+.1} % ± {:.1}) on {}",
                 a.mean, p.mean, p.ci95, a.n
             ),
+            (Some(a), Some(p)) => format!("{:+.1} s ({:+.1} %) on {}", a.mean, p.mean, a.n),
             _ => "-".into(),
         };
         let _ = writeln!(
@@ -298,19 +309,20 @@ pub fn headline_table(h: &[Headline]) -> String {
     s
 }
 
-pub const PAIRED_COLUMNS: &str = "policy,axis,value,missions,mission_time_vs_paper_pct_mean,mission_time_vs_paper_pct_ci95,slower_than_paper";
+pub const PAIRED_COLUMNS: &str = "policy,axis,value,missions,mission_time_vs_paper_pct_mean,mission_time_vs_paper_pct_ci95,slower_than_paper,baseline";
 
-/// paired.csv: every policy against `paper` on the missions both completed, split by each axis
-/// value: where a policy wins and where it does not.
-pub fn paired_rows(records: &[Record], policies: &[Policy]) -> String {
+/// paired.csv: every policy against the baseline (named in the last column; the `vs_paper`
+/// columns keep their names) on the missions both completed, split by each axis value: where a
+/// policy wins and where it does not.
+pub fn paired_rows(records: &[Record], policies: &[Policy], baseline: Policy) -> String {
     let mut out = String::new();
-    if !policies.contains(&Policy::Paper) {
+    if !policies.contains(&baseline) {
         return out;
     }
     let per = policies.len();
     let paper: BTreeMap<usize, &Record> = records
         .iter()
-        .filter(|r| r.policy == Policy::Paper)
+        .filter(|r| r.policy == baseline)
         .map(|r| (r.run / per, r))
         .collect();
     type Axis = (&'static str, fn(&Record) -> f64);
@@ -321,7 +333,7 @@ pub fn paired_rows(records: &[Record], policies: &[Policy]) -> String {
         ("ratio", |r| r.ratio),
         ("cost_scale", |r| r.cost_scale),
     ];
-    for &policy in policies.iter().filter(|&&p| p != Policy::Paper) {
+    for &policy in policies.iter().filter(|&&p| p != baseline) {
         for (axis, value) in axes {
             let mut groups: BTreeMap<u64, (f64, Vec<f64>)> = BTreeMap::new();
             for r in records
@@ -344,7 +356,7 @@ pub fn paired_rows(records: &[Record], policies: &[Policy]) -> String {
                 let s = Stat::of(d.iter().copied()).expect("a group is never empty");
                 let _ = writeln!(
                     out,
-                    "{policy},{axis},{},{},{},{},{}",
+                    "{policy},{axis},{},{},{},{},{},{baseline}",
                     if axis == "all" {
                         "all".to_string()
                     } else {
@@ -371,7 +383,7 @@ mod tests {
         assert_eq!(s.mean, 2.0);
         assert_eq!(s.std, 1.0);
         assert!((s.ci95 - 4.303 / 3f64.sqrt()).abs() < 1e-12);
-        assert_eq!(Stat::of([5.0]).unwrap().ci95, 0.0);
+        assert!(Stat::of([5.0]).unwrap().ci95.is_nan());
         assert!(Stat::of(std::iter::empty()).is_none());
     }
 }

@@ -24,6 +24,17 @@ pub struct Study {
     pub seeds: u32,
     /// `K/N` for a shard, `null` for a whole study.
     pub shard: Option<String>,
+    /// The base scenario file (`--scenario`); absent for the built-in square.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<ScenarioFile>,
+}
+
+/// The base scenario a study was flown from: a file changed since is another study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioFile {
+    pub path: String,
+    /// FNV-1a 64 of the file's bytes, hex.
+    pub fnv1a64: String,
 }
 
 /// The grid's axes and fixed parameters, as numbers.
@@ -33,11 +44,13 @@ pub struct GridAxes {
     /// fuel units
     pub capacity: Vec<f64>,
     pub ratio: Vec<f64>,
-    pub cost_scale: Vec<f64>,
+    /// `null`: the base scenario's own cost model.
+    pub cost_scale: Vec<Option<f64>>,
     pub policies: Vec<String>,
-    /// m
+    /// m (the base scenario's width)
     pub area: f64,
-    pub prior_bias: f64,
+    /// `null`: the base scenario's own priors.
+    pub prior_bias: Option<f64>,
 }
 
 impl Study {
@@ -51,13 +64,21 @@ impl Study {
                 targets: g.targets.clone(),
                 capacity: g.capacity.clone(),
                 ratio: g.ratio.clone(),
-                cost_scale: g.cost_scale.clone(),
+                cost_scale: g
+                    .cost_scale
+                    .iter()
+                    .map(|c| c.is_finite().then_some(*c))
+                    .collect(),
                 policies: g.policies.iter().map(|p| p.as_str().to_string()).collect(),
                 area: g.fixed.area,
                 prior_bias: g.fixed.prior_bias,
             },
             seeds: g.seeds,
             shard: (shard != Shard::WHOLE).then(|| format!("{}/{}", shard.k, shard.n)),
+            scenario: g.base.as_ref().map(|b| ScenarioFile {
+                path: b.path.display().to_string(),
+                fnv1a64: b.hash(),
+            }),
         }
     }
 
