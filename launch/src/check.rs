@@ -646,36 +646,47 @@ impl Walk {
         }
     }
 
+    /// The end: coverage, both vehicles home and landed, and a status that says so. A mission
+    /// that ends `failed` owes neither coverage nor the way home (its `reason` says why it
+    /// stopped); it must not have been a finished mission, and its safety rules still hold.
     fn finish(&self, costs: &[f64], r: &mut Report) {
         let s = &self.spec;
         r.processed = self.done.iter().filter(|&&d| d).count();
         r.unserviceable = self.unserviceable.iter().filter(|&&d| d).count();
+        let mut unfinished: Vec<(Rule, String)> = Vec::new();
         for t in 0..costs.len() {
             if !self.done[t] && !self.unserviceable[t] {
-                r.flag(
+                unfinished.push((
                     Rule::Coverage,
                     format!("target {t} was neither processed nor declared unserviceable"),
-                );
+                ));
             }
         }
         if let (Some(u), Some(g)) = (self.uav, self.ugv) {
             if (u.p - s.depot).norm() > s.radius + TOL
                 || (g.position - s.depot).norm() > s.radius + TOL
             {
-                r.flag(Rule::Home, format!(
+                unfinished.push((Rule::Home, format!(
                     "the mission ends with the UAV at ({:.2}, {:.2}) and the UGV at ({:.2}, {:.2}), not at the depot",
                     u.p.x, u.p.y, g.position.x, g.position.y
-                ));
+                )));
             }
             if u.mode != UavMode::Landed {
-                r.flag(Rule::Home, "the UAV is not landed at the end".into());
+                unfinished.push((Rule::Home, "the UAV is not landed at the end".into()));
             }
         }
-        let expected = if r.unserviceable > 0 {
+        let expected = if !unfinished.is_empty() {
+            MissionStatus::Failed
+        } else if r.unserviceable > 0 {
             MissionStatus::Partial
         } else {
             MissionStatus::Completed
         };
+        if r.status != Some(MissionStatus::Failed) {
+            for (rule, why) in unfinished {
+                r.flag(rule, why);
+            }
+        }
         if r.status != Some(expected) {
             r.flag(
                 Rule::Status,

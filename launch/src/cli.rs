@@ -72,6 +72,8 @@ pub struct SimArgs {
     #[command(flatten)]
     pub faults: world_sim::FaultArgs,
     #[command(flatten)]
+    pub limits: world_sim::LimitArgs,
+    #[command(flatten)]
     pub policy: world_sim::PolicyArgs,
     #[command(flatten)]
     pub draw: DrawArgs,
@@ -130,6 +132,8 @@ pub struct RunArgs {
     #[command(flatten)]
     pub faults: world_sim::FaultArgs,
     #[command(flatten)]
+    pub limits: world_sim::LimitArgs,
+    #[command(flatten)]
     pub policy: world_sim::PolicyArgs,
     #[command(flatten)]
     pub draw: DrawArgs,
@@ -150,6 +154,8 @@ pub struct FaultsArgs {
     pub threads: Option<usize>,
     #[command(flatten)]
     pub faults: world_sim::FaultArgs,
+    #[command(flatten)]
+    pub limits: world_sim::LimitArgs,
     #[command(flatten)]
     pub policy: world_sim::PolicyArgs,
 }

@@ -14,16 +14,24 @@ pub fn load_scenario(path: &Path, seed: Option<u64>) -> Result<Scenario, CliErro
         .map_err(|e| CliError::Input(e.to_string()))
 }
 
-/// As [`load_scenario`], with the fault and policy flags applied (a bad flag is an input
-/// error).
+/// The flags a mission is loaded with, on top of its file.
+pub struct MissionFlags<'a> {
+    pub faults: &'a world_sim::FaultArgs,
+    pub policy: &'a world_sim::PolicyArgs,
+    pub limits: &'a world_sim::LimitArgs,
+}
+
+/// As [`load_scenario`], with the fault and policy flags applied and the tick limit checked
+/// (a bad flag, or a mission too long, is an input error).
 pub fn load_with_faults(
     path: &Path,
     seed: Option<u64>,
-    faults: &world_sim::FaultArgs,
-    policy: &world_sim::PolicyArgs,
+    flags: MissionFlags<'_>,
 ) -> Result<Scenario, CliError> {
     let mut s = load_scenario(path, seed)?;
-    faults.apply(&mut s).map_err(CliError::Input)?;
-    policy.apply(&mut s).map_err(CliError::Input)?;
+    flags.faults.apply(&mut s).map_err(CliError::Input)?;
+    flags.policy.apply(&mut s).map_err(CliError::Input)?;
+    let at = |e: String| CliError::Input(format!("{}: {e}", path.display()));
+    flags.limits.check(&s).map_err(at)?;
     Ok(s)
 }

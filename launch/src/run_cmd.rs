@@ -177,6 +177,7 @@ impl Launcher<'_> {
                     .args(self.net(self.world_port, &[]))
                     .args(["--rtf", &a.rtf.to_string()])
                     .args(a.faults.to_args())
+                    .args(a.limits.to_args())
                     .args(a.policy.to_args());
                 if let Some(s) = a.seed {
                     cmd.args(["--seed", &s.to_string()]);
@@ -229,8 +230,20 @@ fn mission_id(args: &RunArgs) -> Result<String, CliError> {
 pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     // Validate what the user gave here, so a bad scenario is a usage error, not a dead child.
     let scenario =
-        crate::input::load_with_faults(&args.scenario, args.seed, &args.faults, &args.policy)?;
+        crate::input::load_with_faults(
+        &args.scenario,
+        args.seed,
+        crate::input::MissionFlags {
+            faults: &args.faults,
+            policy: &args.policy,
+            limits: &args.limits,
+        },
+    )?;
     world_sim::policy_args::refuse_oracle(&scenario).map_err(CliError::Input)?;
+    // What `sim` refuses (no plan, a mission the online planner cannot fly safely) is refused
+    // here too, before any process starts: the same drivers, built once in-process.
+    crate::engine::Lockstep::new(&scenario, &mut world_sim::NullSink)
+        .map_err(|e| CliError::Input(format!("{}: {e}", args.scenario.display())))?;
     if !(args.rtf.is_finite() && args.rtf > 0.0) {
         return Err(CliError::Input(format!(
             "--rtf must be a positive number, got {}",
@@ -245,6 +258,7 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     }
     let script = parse_script(args)?;
     let drawn = crate::drawn::Drawn::new(args.events.as_deref(), &args.draw);
+    drawn.check(&args.scenario)?;
     let launcher = Launcher {
         args,
         exe: std::env::current_exe()
@@ -261,6 +275,9 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         Ok(Watched::AgentDied(role)) => return Ok(procs.agent_died(role)),
         Err(e) => {
             procs.kill_all();
+            if let Some(log) = &launcher.events {
+                drawn.abandon(log);
+            }
             return Err(e);
         }
     };

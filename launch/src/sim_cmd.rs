@@ -11,25 +11,24 @@ use std::time::Instant;
 use world_sim::{MissionStatus, NullSink, Scenario, Summary, SummaryLine};
 
 pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
-    let scenario = load_with_faults(&args.scenario, args.seed, &args.faults, &args.policy)?;
+    let scenario = load_with_faults(
+        &args.scenario,
+        args.seed,
+        crate::input::MissionFlags {
+            faults: &args.faults,
+            policy: &args.policy,
+            limits: &args.limits,
+        },
+    )?;
     for w in scenario.bound_warnings() {
         eprintln!("tether: {w}");
     }
     let start = Instant::now();
     let drawn = Drawn::new(args.events.as_deref(), &args.draw);
+    drawn.check(&args.scenario)?;
     let events = drawn.log_path();
     let summary = match &events {
-        Some(path) => {
-            let file = std::fs::File::create(path).map_err(|e| {
-                CliError::Input(format!("cannot create event log {}: {e}", path.display()))
-            })?;
-            let mut sink = JsonlSink::new(file);
-            let s = mission(&scenario, &mut sink, &args.scenario)?;
-            sink.finish().map_err(|e| {
-                CliError::Input(format!("cannot write event log {}: {e}", path.display()))
-            })?;
-            s
-        }
+        Some(path) => logged(&scenario, path, &args.scenario).inspect_err(|_| drawn.abandon(path))?,
         None => mission(&scenario, &mut NullSink, &args.scenario)?,
     };
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -42,6 +41,21 @@ pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     } else {
         EXIT_FAILURE
     })
+}
+
+/// The mission with its log written to `path`.
+fn logged(
+    scenario: &Scenario,
+    path: &std::path::Path,
+    origin: &std::path::Path,
+) -> Result<Summary, CliError> {
+    let file = std::fs::File::create(path)
+        .map_err(|e| CliError::Input(format!("cannot create event log {}: {e}", path.display())))?;
+    let mut sink = JsonlSink::new(file);
+    let s = mission(scenario, &mut sink, origin)?;
+    sink.finish()
+        .map_err(|e| CliError::Input(format!("cannot write event log {}: {e}", path.display())))?;
+    Ok(s)
 }
 
 fn mission(

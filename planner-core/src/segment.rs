@@ -20,6 +20,11 @@ use thiserror::Error;
 /// Candidate spacing: `h = min(U, UGV reach) / CANDIDATES_PER_RANGE`.
 pub const CANDIDATES_PER_RANGE: f64 = 64.0;
 
+/// Most candidate sites Phase 1 places on a tour (about 100 bytes each, a window of labels each):
+/// a tour hundreds of thousands of spacings long is a scenario whose tank or UGV is far too
+/// small for its area, refused with the fields named rather than planned in gigabytes.
+pub const MAX_CANDIDATES: usize = 2_000_000;
+
 /// Relative slack on the range and endurance limits that absorbs float rounding only.
 const LIMIT_TOL: f64 = 1e-12;
 
@@ -54,6 +59,21 @@ pub enum PlanError {
         ticks: u32,
         margin: f64,
         max_delay: f64,
+    },
+    #[error(
+        "the tour is {length:.4e} m long and refuel sites must be considered every {spacing:.4e} m \
+         (1/64 of the smaller of the UAV's range, {range:.4e} m, and the UGV's reach in one \
+         endurance, {reach:.4e} m): {count:.3e} candidate sites, over the {max} Phase 1 can plan \
+         in bounded memory; raise uav.fuel_capacity or ugv.speed, or shrink the area or the \
+         target count"
+    )]
+    TooManyCandidates {
+        length: f64,
+        spacing: f64,
+        range: f64,
+        reach: f64,
+        count: f64,
+        max: usize,
     },
 }
 
@@ -236,6 +256,18 @@ fn cut(
     let endurance = params.uav.endurance_s();
     let ugv_reach = params.ugv.speed * endurance;
     let spacing = range.min(ugv_reach) / CANDIDATES_PER_RANGE;
+    // Counted before any is made: the count is what bounds memory and time.
+    let count = path.length() / spacing + path.vertex_count() as f64;
+    if !(count <= MAX_CANDIDATES as f64) {
+        return Err(PlanError::TooManyCandidates {
+            length: path.length(),
+            spacing,
+            range,
+            reach: ugv_reach,
+            count,
+            max: MAX_CANDIDATES,
+        });
+    }
     let cands = candidates(path, spacing, &budget_prefix(params, path, budget));
     let mut labels: Vec<Option<Label>> = vec![None; cands.len()];
     labels[0] = Some(Label {

@@ -6,6 +6,11 @@
 use nalgebra::Point2;
 use thiserror::Error;
 
+/// The most nodes a TSPLIB file may declare: twice the largest scenario, the size up to which
+/// `tether tsp --time-ms` keeps its budget, and what a `DIMENSION` typo must not turn into a
+/// terabyte allocation.
+pub const MAX_DIMENSION: usize = 200_000;
+
 /// A parsed instance: cities in file order (node ids 1..=n become indices 0..n).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TsplibInstance {
@@ -65,6 +70,12 @@ impl Header {
                 })?;
                 if d == 0 {
                     return Err(at(line_no, "DIMENSION must be at least 1"));
+                }
+                if d > MAX_DIMENSION {
+                    return Err(at(
+                        line_no,
+                        format!("DIMENSION {d} is over the {MAX_DIMENSION} nodes tether solves"),
+                    ));
                 }
                 self.dimension = Some(d);
             }

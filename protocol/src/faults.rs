@@ -13,6 +13,10 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// A directed link between two of the three processes.
+/// s: the longest delay or outage end a fault profile may name (about 31 years): beyond it,
+/// tick counts stop being meaningful, and a typo (1e18) is refused instead of wrapping round.
+pub const MAX_FAULT_SECONDS: f64 = 1e9;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Link {
@@ -180,9 +184,9 @@ impl FaultProfile {
             ("reorder_delay", self.reorder_delay),
         ];
         for (field, v) in secs {
-            if !(v.is_finite() && v >= 0.0) {
+            if !(v.is_finite() && (0.0..=MAX_FAULT_SECONDS).contains(&v)) {
                 return Err(FaultError(format!(
-                    "faults.{field} must be a non-negative number of seconds, got {v}"
+                    "faults.{field} must be a number of seconds in [0, {MAX_FAULT_SECONDS:e}], got {v}"
                 )));
             }
         }
@@ -199,9 +203,14 @@ impl FaultProfile {
             ));
         }
         for o in &self.outages {
-            if !(o.from.is_finite() && o.to.is_finite() && 0.0 <= o.from && o.from < o.to) {
+            if !(o.from.is_finite()
+                && o.to.is_finite()
+                && 0.0 <= o.from
+                && o.from < o.to
+                && o.to <= MAX_FAULT_SECONDS)
+            {
                 return Err(FaultError(format!(
-                    "faults.outages: {} from {} s to {} s is not an interval 0 <= from < to",
+                    "faults.outages: {} from {} s to {} s is not an interval 0 <= from < to <= {MAX_FAULT_SECONDS:e}",
                     o.link.as_str(),
                     o.from,
                     o.to
@@ -450,7 +459,7 @@ impl Channel {
     /// The fate of message `seq` (from 1, in sending order) sent at tick `sent`. Must be called
     /// once per message, in order: the burst cap counts the run of losses so far.
     pub fn fate(&mut self, seq: u64, sent: u64) -> Fate {
-        let nominal = sent + self.link.lag();
+        let nominal = sent.saturating_add(self.link.lag());
         let mut fate = Fate {
             due: Some(nominal),
             ..Fate::default()
@@ -479,7 +488,8 @@ impl Channel {
             return fate;
         }
         self.run = 0;
-        let mut due = nominal + self.delay_ticks(seq, sent, Draw::Delay);
+        // Saturating: a delay of years in ticks must never wrap round to "on time".
+        let mut due = nominal.saturating_add(self.delay_ticks(seq, sent, Draw::Delay));
         if due > nominal {
             fate.note(injected(
                 FaultKind::Delay,
@@ -490,7 +500,7 @@ impl Channel {
             && self.reorder_ticks > 0
             && self.unit(seq, sent, Draw::Reorder) < self.reorder
         {
-            due += self.reorder_ticks;
+            due = due.saturating_add(self.reorder_ticks);
             fate.note(injected(
                 FaultKind::Reorder,
                 Some(self.reorder_ticks as f64 * self.dt),
@@ -498,7 +508,7 @@ impl Channel {
         }
         fate.due = Some(due);
         if self.duplicate > 0.0 && self.unit(seq, sent, Draw::Duplicate) < self.duplicate {
-            let copy = nominal + self.delay_ticks(seq, sent, Draw::CopyDelay);
+            let copy = nominal.saturating_add(self.delay_ticks(seq, sent, Draw::CopyDelay));
             fate.copy = Some(copy);
             fate.note(injected(
                 FaultKind::Duplicate,

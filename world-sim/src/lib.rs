@@ -15,6 +15,8 @@ mod clock;
 mod driver;
 #[cfg(feature = "net")]
 pub mod fault_args;
+#[cfg(feature = "net")]
+pub mod limit_args;
 mod judge;
 mod physics;
 #[cfg(feature = "net")]
@@ -33,6 +35,8 @@ pub use driver::{WorldDriver, WorldOut};
 #[cfg(feature = "net")]
 pub use fault_args::FaultArgs;
 pub use judge::Verdict;
+#[cfg(feature = "net")]
+pub use limit_args::LimitArgs;
 #[cfg(feature = "net")]
 pub use policy_args::PolicyArgs;
 pub use protocol::MissionStatus;

@@ -88,12 +88,30 @@ pub const DEFAULT_SEED: u64 = 1;
 /// limit).
 pub const MAX_RANDOM_TARGETS: u64 = 100_000;
 
+/// A point `[x, y]`, m: exactly two numbers (a third, such as an altitude, is refused rather
+/// than dropped).
+#[derive(Clone, Copy)]
+struct Xy([f64; 2]);
+
+impl<'de> Deserialize<'de> for Xy {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        match v[..] {
+            [x, y] => Ok(Xy([x, y])),
+            _ => Err(serde::de::Error::custom(format!(
+                "a point is [x, y] in metres, two numbers; got {}",
+                v.len()
+            ))),
+        }
+    }
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Raw {
     name: Spanned<String>,
     seed: Option<u64>,
-    depot: Spanned<[f64; 2]>,
+    depot: Spanned<Xy>,
     area: RawArea,
     uav: RawUav,
     ugv: RawUgv,
@@ -179,7 +197,7 @@ struct RawUgv {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTargets {
-    points: Option<Spanned<Vec<Spanned<[f64; 2]>>>>,
+    points: Option<Spanned<Vec<Spanned<Xy>>>>,
     random: Option<Spanned<u64>>,
 }
 
@@ -266,10 +284,10 @@ impl Ctx<'_> {
     fn point_in(
         &self,
         field: &str,
-        v: &Spanned<[f64; 2]>,
+        v: &Spanned<Xy>,
         area: Area,
     ) -> Result<Point2<f64>, ScenarioError> {
-        let [x, y] = *v.get_ref();
+        let Xy([x, y]) = *v.get_ref();
         if !(x.is_finite() && y.is_finite()) {
             return Err(self.err(
                 Some(v.span()),

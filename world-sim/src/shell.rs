@@ -46,6 +46,8 @@ pub struct WorldArgs {
     pub faults: FaultArgs,
     #[command(flatten)]
     pub policy: PolicyArgs,
+    #[command(flatten)]
+    pub limits: crate::LimitArgs,
     /// Seconds to wait for the agents to appear; in real time also how long a lost ugv-agent
     /// has to be replaced before the mission ends.
     #[arg(long, default_value_t = 30.0)]
@@ -73,6 +75,9 @@ pub async fn run_role(args: WorldArgs) -> u8 {
     };
     if let Err(e) = args.faults.apply(&mut scenario) {
         return usage(e);
+    }
+    if let Err(e) = args.limits.check(&scenario) {
+        return usage(format!("{}: {e}", args.scenario.display()));
     }
     if let Err(e) = args
         .policy

@@ -361,6 +361,7 @@ fn check_missions(grid: &Grid) -> Result<(), String> {
         let text = mission_toml(grid, &cell, 0, 1, policy);
         let s =
             Scenario::from_toml_str(&text, "the sweep's scenario").map_err(|e| e.to_string())?;
+        world_sim::limit_args::check_ticks(&s, world_sim::limit_args::MAX_TICKS)?;
         s.params.planner.check_declared().map_err(|e| {
             format!("{e}; in a study, --prior-bias B declares B times the cost model's mean and largest cost")
         })?;

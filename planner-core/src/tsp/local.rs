@@ -56,29 +56,60 @@ impl<'m, M: Metric> LocalSearch<'m, M> {
     }
 
     /// Local search from every city. Returns the change in tour length.
-    pub fn run_all(&mut self, tour: &mut ArrayTour) -> f64 {
+    /// Local search from every city, until none improves or `out_of_time` (asked every few
+    /// hundred cities) says stop. Returns the length change.
+    pub fn run_all(&mut self, tour: &mut ArrayTour, out_of_time: &mut dyn FnMut() -> bool) -> f64 {
         for p in 0..tour.len() {
             self.push(tour.at(p));
         }
-        self.run_queued(tour)
+        let mut total = 0.0;
+        loop {
+            let (delta, done) = self.run_some(tour, super::CLOCK_EVERY);
+            total += delta;
+            if done || out_of_time() {
+                // Leave the queue empty for the kicks' own searches.
+                while let Some(a) = self.queue.pop_front() {
+                    self.queued[a as usize] = false;
+                }
+                return total;
+            }
+        }
+    }
+
+    /// Local search from at most `cities` queued cities; true when the queue ran dry.
+    fn run_some(&mut self, tour: &mut ArrayTour, cities: usize) -> (f64, bool) {
+        let mut total = 0.0;
+        for _ in 0..cities {
+            let Some(a) = self.queue.pop_front() else {
+                return (total, true);
+            };
+            total += self.improve_from(tour, a as usize);
+        }
+        (total, self.queue.is_empty())
+    }
+
+    /// Improves from city `a` until no move does; returns the length change.
+    fn improve_from(&mut self, tour: &mut ArrayTour, a: usize) -> f64 {
+        self.queued[a] = false;
+        let mut total = 0.0;
+        loop {
+            let delta = match self.improve_2opt(tour, a) {
+                Some(d) => d,
+                None => match self.improve_or_opt(tour, a) {
+                    Some(d) => d,
+                    None => break,
+                },
+            };
+            total += delta;
+        }
+        total
     }
 
     /// Local search from the queued cities until none improves. Returns the length change.
     pub fn run_queued(&mut self, tour: &mut ArrayTour) -> f64 {
         let mut total = 0.0;
         while let Some(a) = self.queue.pop_front() {
-            let a = a as usize;
-            self.queued[a] = false;
-            loop {
-                let delta = match self.improve_2opt(tour, a) {
-                    Some(d) => d,
-                    None => match self.improve_or_opt(tour, a) {
-                        Some(d) => d,
-                        None => break,
-                    },
-                };
-                total += delta;
-            }
+            total += self.improve_from(tour, a as usize);
         }
         total
     }
@@ -249,7 +280,7 @@ mod tests {
         let mut tour = ArrayTour::new((0..200).collect());
         let mut ls = LocalSearch::new(&m, &nn);
         let mut len = tour_length(&m, &tour.order());
-        len += ls.run_all(&mut tour);
+        len += ls.run_all(&mut tour, &mut || false);
         assert!((len - tour_length(&m, &tour.order())).abs() < 1e-6);
         for _ in 0..300 {
             len += ls.kick(&mut tour, &mut rng);

@@ -66,10 +66,17 @@ pub fn solve<M: Metric>(metric: &M, seed: u64, mut stop: StopRule<'_>) -> TspRes
         };
     }
     let neighbours = metric::nearest_neighbours(metric, NEIGHBOURS.min(n - 1));
-    let mut current = ArrayTour::new(nearest_neighbour_order(metric, &neighbours));
+    // A wall-clock budget binds the construction and the first descent too (at 200,000 cities
+    // they take seconds): out of time, the tour is finished cheaply and returned as it stands.
+    let mut out_of_time = || match &mut stop {
+        StopRule::Kicks(_) => false,
+        StopRule::Callback(f) => f(0),
+    };
+    let order = nearest_neighbour_order(metric, &neighbours, &mut out_of_time);
+    let mut current = ArrayTour::new(order);
     let mut search = LocalSearch::new(metric, &neighbours);
     let mut current_len = tour_length(metric, &current.order());
-    current_len += search.run_all(&mut current);
+    current_len += search.run_all(&mut current, &mut out_of_time);
 
     let mut best = current.clone();
     let mut best_len = current_len;
@@ -116,30 +123,82 @@ pub fn tour_length<M: Metric>(metric: &M, order: &[usize]) -> f64 {
     sum + metric.dist(order[order.len() - 1], order[0])
 }
 
-/// Greedy nearest neighbour from city 0, looking at candidate lists first and falling back to a
-/// full scan only when every candidate is already used.
-fn nearest_neighbour_order<M: Metric>(metric: &M, neighbours: &[Vec<u32>]) -> Vec<u32> {
+/// Cities between two looks at the clock while building or descending.
+const CLOCK_EVERY: usize = 256;
+
+/// Up to this many cities a construction stuck among used candidates scans every city for the
+/// nearest unused one (exact, O(n) each time); above it, it takes the next unused city along a
+/// strip order, so building stays near-linear at any size.
+const FULL_SCAN_UP_TO: usize = 5_000;
+
+/// Greedy nearest neighbour from city 0, looking at candidate lists first; when every candidate
+/// is already used, the nearest unused city (up to [`FULL_SCAN_UP_TO`] cities) or the next one
+/// along [`strip_order`]. When `out_of_time` says so, the cities left follow in that order.
+fn nearest_neighbour_order<M: Metric>(
+    metric: &M,
+    neighbours: &[Vec<u32>],
+    out_of_time: &mut dyn FnMut() -> bool,
+) -> Vec<u32> {
     let n = metric.len();
+    let strips = (n > FULL_SCAN_UP_TO).then(|| strip_order(metric));
+    let mut cursor = 0usize;
     let mut used = vec![false; n];
     let mut order = Vec::with_capacity(n);
     let mut at = 0usize;
     used[0] = true;
     order.push(0u32);
-    for _ in 1..n {
-        let next = neighbours[at]
-            .iter()
-            .map(|&c| c as usize)
-            .find(|&c| !used[c])
-            .unwrap_or_else(|| {
-                (0..n)
-                    .filter(|&c| !used[c])
-                    .min_by(|&a, &b| metric.dist(at, a).total_cmp(&metric.dist(at, b)))
-                    .expect("an unused city remains")
-            });
+    for step in 1..n {
+        if step % CLOCK_EVERY == 0 && out_of_time() {
+            let rest = strips.clone().unwrap_or_else(|| (0..n as u32).collect());
+            order.extend(rest.into_iter().filter(|&c| !used[c as usize]));
+            return order;
+        }
+        let candidate = neighbours[at].iter().map(|&c| c as usize).find(|&c| !used[c]);
+        let next = candidate.unwrap_or_else(|| match &strips {
+            Some(strip) => {
+                while used[strip[cursor] as usize] {
+                    cursor += 1;
+                }
+                strip[cursor] as usize
+            }
+            None => (0..n)
+                .filter(|&c| !used[c])
+                .min_by(|&a, &b| metric.dist(at, a).total_cmp(&metric.dist(at, b)))
+                .expect("an unused city remains"),
+        });
         used[next] = true;
         order.push(next as u32);
         at = next;
     }
+    order
+}
+
+/// The cities in boustrophedon strips (about sqrt(n) horizontal bands, alternately left to
+/// right and right to left): a short tour's skeleton, in O(n log n). Non-planar metrics: index
+/// order.
+fn strip_order<M: Metric>(metric: &M) -> Vec<u32> {
+    let n = metric.len();
+    let Some((p, _)) = metric.planar() else {
+        return (0..n as u32).collect();
+    };
+    let (y0, y1) = (0..n).fold((f64::MAX, f64::MIN), |(a, b), i| {
+        let y = p.y(i);
+        (a.min(y), b.max(y))
+    });
+    let bands = ((n as f64).sqrt() / 2.0).ceil().max(1.0);
+    let height = ((y1 - y0) / bands).max(1e-12);
+    let band = |i: usize| ((p.y(i) - y0) / height).floor().min(bands - 1.0) as u64;
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    order.sort_by(|&a, &b| {
+        let (ba, bb) = (band(a as usize), band(b as usize));
+        let (xa, xb) = (p.x(a as usize), p.x(b as usize));
+        let along = if ba % 2 == 0 {
+            xa.total_cmp(&xb)
+        } else {
+            xb.total_cmp(&xa)
+        };
+        ba.cmp(&bb).then(along).then(a.cmp(&b))
+    });
     order
 }
 

@@ -1,0 +1,225 @@
+//! Hostile input (issue 14): scenarios and files that used to exhaust memory, run for hours,
+//! overflow or be silently accepted now get a clear error and exit 2; honestly failed logs
+//! check.
+
+use tests::{out_dir, stderr, stdout, tether, workspace_root};
+
+fn field() -> String {
+    std::fs::read_to_string(workspace_root().join("scenarios/field.toml")).unwrap()
+}
+
+fn write(name: &str, text: &str) -> std::path::PathBuf {
+    let p = out_dir!("hardening").join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// `tether ARGS` under a 1 GB address-space ceiling, as `sh -c 'ulimit -v ...; exec ...'`.
+fn under_ceiling(args: &[&str]) -> std::process::Output {
+    let cmd = format!(
+        "ulimit -v 1000000; exec {} {}",
+        tests::bin!(),
+        args.iter()
+            .map(|a| format!("'{a}'"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    std::process::Command::new("sh")
+        .args(["-c", &cmd])
+        .current_dir(workspace_root())
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn plans_that_cannot_fit_in_memory_are_refused_naming_the_fields() {
+    let f = field();
+    let cases = [
+        ("slow-ugv.toml", f.replace("speed = 1.5 ", "speed = 1e-300 ")),
+        (
+            "tiny-tank.toml",
+            f.replace("fuel_capacity = 300.0 ", "fuel_capacity = 1e-4 "),
+        ),
+        (
+            "huge-area.toml",
+            f.replace("width = 120.0", "width = 1e7")
+                .replace("height = 80.0", "height = 1e7"),
+        ),
+    ];
+    for (name, text) in cases {
+        let p = write(name, &text);
+        for cmd in ["plan", "sim", "run"] {
+            let t = std::time::Instant::now();
+            let o = under_ceiling(&[cmd, p.to_str().unwrap()]);
+            assert_eq!(o.status.code(), Some(2), "{name} {cmd}: {}", stderr(&o));
+            let err = stderr(&o);
+            assert!(err.starts_with("tether: "), "{name} {cmd}: {err}");
+            assert!(
+                err.contains("uav.fuel_capacity"),
+                "{name} {cmd}: the error names the fields: {err}"
+            );
+            assert!(t.elapsed().as_secs() < 20, "{name} {cmd} took {:?}", t.elapsed());
+        }
+    }
+}
+
+#[test]
+fn missions_of_more_ticks_than_the_limit_are_refused_unless_asked_for() {
+    let p = write("tiny-dt.toml", &field().replace("dt = 0.1 ", "dt = 1e-9 "));
+    for cmd in ["sim", "run", "faults"] {
+        let o = tether!(&[cmd, p.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("sim.max_time / sim.dt") && stderr(&o).contains("--max-ticks"),
+            "{cmd}: {}",
+            stderr(&o)
+        );
+    }
+    // 20000 s at 0.001 s is 2e7 ticks: refused by default, flown when the user raises the limit
+    // (the mission itself ends after some 3e5 ticks).
+    let p = write("fine-dt.toml", &field().replace("dt = 0.1 ", "dt = 0.001 "));
+    let o = tether!(&["sim", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = tether!(&["sim", p.to_str().unwrap(), "--max-ticks", "30000000"]);
+    assert!(matches!(o.status.code(), Some(0 | 1)), "{}", stderr(&o));
+}
+
+#[test]
+fn overflowing_numbers_are_refused_at_the_edge() {
+    let dir = out_dir!("hardening");
+    for dim in ["18446744073709551615", "100000000000", "200001"] {
+        let p = dir.join(format!("dim-{dim}.tsp"));
+        std::fs::write(
+            &p,
+            format!("NAME: x\nTYPE: TSP\nDIMENSION: {dim}\nEDGE_WEIGHT_TYPE: EUC_2D\nNODE_COORD_SECTION\n1 0 0\nEOF\n"),
+        )
+        .unwrap();
+        let o = under_ceiling(&["tsp", p.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{dim}: {}", stderr(&o));
+        assert!(stderr(&o).contains("DIMENSION"), "{dim}: {}", stderr(&o));
+    }
+    for (flag, v) in [("--fault-delay", "1e18"), ("--fault-reorder-delay", "1e18")] {
+        let mut args = vec!["sim", "scenarios/field.toml", flag, v];
+        if flag == "--fault-reorder-delay" {
+            args.extend(["--fault-reorder", "0.5"]);
+        }
+        let o = tether!(&args);
+        assert_eq!(o.status.code(), Some(2), "{flag}: {}", stderr(&o));
+        assert!(stderr(&o).contains(flag), "{flag}: {}", stderr(&o));
+    }
+    let p = write(
+        "outage.toml",
+        &format!(
+            "{}\n[faults]\n[[faults.outage]]\nlink = \"uav_to_ugv\"\nfrom = 0.0\nto = 1e18\n",
+            field()
+        ),
+    );
+    let o = tether!(&["sim", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("outage"), "{}", stderr(&o));
+}
+
+#[test]
+fn run_refuses_before_spawning_what_sim_refuses() {
+    let f = field();
+    let cases = [
+        ("dt-100.toml", f.replace("dt = 0.1 ", "dt = 100.0 ")),
+        ("delay-1e21.toml", format!("{f}\n[comms]\nmax_delay = 1e21\n")),
+    ];
+    for (name, text) in cases {
+        let p = write(name, &text);
+        let sim = tether!(&["sim", p.to_str().unwrap()]);
+        let run = tether!(&["run", p.to_str().unwrap()]);
+        assert_eq!(sim.status.code(), Some(2), "{name}: {}", stderr(&sim));
+        assert_eq!(run.status.code(), Some(2), "{name}: {}", stderr(&run));
+        assert_eq!(stderr(&run), stderr(&sim), "{name}: the same error");
+    }
+}
+
+#[test]
+fn points_with_a_third_coordinate_are_refused() {
+    let p = write(
+        "depot-3d.toml",
+        &field().replace("depot = [60.0, 40.0]", "depot = [60.0, 40.0, 7.0]"),
+    );
+    let o = tether!(&["plan", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("depot-3d.toml:5:") && stderr(&o).contains("two numbers; got 3"),
+        "{}",
+        stderr(&o)
+    );
+    let p = write(
+        "target-3d.toml",
+        &field().replace("random = 30 ", "points = [[1.0, 2.0], [3.0, 4.0, 5.0]] "),
+    );
+    let o = tether!(&["plan", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("got 3"), "{}", stderr(&o));
+}
+
+#[test]
+fn outputs_may_not_overwrite_the_scenario_or_each_other() {
+    let scenario = write("mine.toml", &field());
+    let s = scenario.to_str().unwrap();
+    let log = out_dir!("hardening").join("same.out");
+    let l = log.to_str().unwrap();
+    for cmd in ["sim", "run"] {
+        let o = tether!(&[cmd, s, "--events", s]);
+        assert_eq!(o.status.code(), Some(2), "{cmd}");
+        assert!(stderr(&o).contains("overwrite the scenario"), "{}", stderr(&o));
+        let o = tether!(&[cmd, s, "--events", l, "--svg", l]);
+        assert_eq!(o.status.code(), Some(2), "{cmd}");
+        assert!(
+            stderr(&o).contains("--events and --svg name the same file"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    assert_eq!(std::fs::read_to_string(&scenario).unwrap(), field());
+}
+
+#[test]
+fn a_failed_draw_leaves_no_scratch_log_behind() {
+    // A folder where the picture should go: the log is written beside it, drawing fails.
+    let dir = out_dir!("hardening").join("scratch");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("pic.svg")).unwrap();
+    let svg = dir.join("pic.svg");
+    let o = tether!(&["sim", "scenarios/field.toml", "--svg", svg.to_str().unwrap()]);
+    assert_ne!(o.status.code(), Some(0), "{}", stderr(&o));
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left, vec!["pic.svg".to_string()], "scratch files left: {left:?}");
+}
+
+#[test]
+fn an_honestly_failed_log_checks_and_a_dishonest_one_does_not() {
+    let short = write(
+        "short.toml",
+        &field().replace("max_time = 20000.0 ", "max_time = 100.0 "),
+    );
+    let log = out_dir!("hardening").join("short.jsonl");
+    let o = tether!(&["sim", short.to_str().unwrap(), "--events", log.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let c = tether!(&["check", log.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
+    assert!(stdout(&c).contains("mission failed"), "{}", stdout(&c));
+    // The same log claiming success: coverage, the way home and the status are all wrong.
+    let text = std::fs::read_to_string(&log).unwrap();
+    let (head, last) = text.trim_end().rsplit_once('\n').unwrap();
+    assert!(last.contains("\"kind\":\"mission_end\""), "{last}");
+    let liar = out_dir!("hardening").join("liar.jsonl");
+    std::fs::write(
+        &liar,
+        format!("{head}\n{}\n", last.replace("\"failed\"", "\"completed\"")),
+    )
+    .unwrap();
+    let c = tether!(&["check", liar.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(1), "{}", stdout(&c));
+    for rule in ["coverage", "home", "status"] {
+        assert!(stdout(&c).contains(&format!("VIOLATION {rule}")), "{}", stdout(&c));
+    }
+}
