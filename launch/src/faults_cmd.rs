@@ -301,15 +301,17 @@ pub fn run(args: &FaultsArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErr
         return Err(CliError::Input("--seeds must be at least 1".into()));
     }
     let missions = (1..=args.seeds)
-        .map(|seed| load_with_faults(
+        .map(|seed| {
+            load_with_faults(
                 &args.scenario,
                 Some(seed),
                 crate::input::MissionFlags {
-            faults: &args.faults,
-            policy: &args.policy,
-            limits: &args.limits,
-        },
-            ))
+                    faults: &args.faults,
+                    policy: &args.policy,
+                    limits: &args.limits,
+                },
+            )
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let scenario = &missions[0];
     let threads = args.threads.unwrap_or_else(|| {

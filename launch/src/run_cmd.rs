@@ -15,6 +15,7 @@ use std::io::{BufRead, Read, Write};
 use std::net::TcpListener;
 use std::path::PathBuf;
 use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::atomic::{AtomicI32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -33,6 +34,9 @@ fn endpoint(port: u16) -> String {
 struct Proc {
     child: Child,
     status: Option<ExitStatus>,
+    /// The child's stdin: closing it tells the child that this process is gone (it closes
+    /// however this process dies, SIGKILL included).
+    pipe: Option<std::process::ChildStdin>,
 }
 
 impl Proc {
@@ -157,6 +161,7 @@ impl Launcher<'_> {
             self.args.join_timeout.to_string(),
             "--listen".into(),
             endpoint(listen),
+            "--parent-pipe".into(),
         ];
         for &c in connect {
             v.push("--connect".into());
@@ -199,11 +204,12 @@ impl Launcher<'_> {
             }
         }
         let name = role.process_name();
-        let child = cmd
-            .stdin(Stdio::null())
+        let mut child = cmd
+            .stdin(Stdio::piped())
             .spawn()
             .map_err(|e| CliError::Input(format!("cannot start the {name} process: {e}")))?;
         Ok(Proc {
+            pipe: child.stdin.take(),
             child,
             status: None,
         })
@@ -229,8 +235,7 @@ fn mission_id(args: &RunArgs) -> Result<String, CliError> {
 
 pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     // Validate what the user gave here, so a bad scenario is a usage error, not a dead child.
-    let scenario =
-        crate::input::load_with_faults(
+    let scenario = crate::input::load_with_faults(
         &args.scenario,
         args.seed,
         crate::input::MissionFlags {
@@ -273,6 +278,14 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     let world_status = match watched {
         Ok(Watched::WorldEnded(s)) => s,
         Ok(Watched::AgentDied(role)) => return Ok(procs.agent_died(role)),
+        Ok(Watched::Interrupted(sig)) => {
+            let text = procs.interrupt();
+            if let Some(line) = text.lines().last() {
+                writeln!(out, "{line}")?;
+            }
+            protocol::say!("tether: interrupted (signal {sig}); the world ended the mission");
+            return Ok((128 + sig) as u8);
+        }
         Err(e) => {
             procs.kill_all();
             if let Some(log) = &launcher.events {
@@ -303,6 +316,40 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
 enum Watched {
     WorldEnded(ExitStatus),
     AgentDied(Role),
+    /// SIGINT or SIGTERM (its number) reached `tether run`.
+    Interrupted(i32),
+}
+
+/// SIGINT and SIGTERM to `tether run`: the first one's number, 0 until one comes. Watched on a
+/// thread of its own, so the rest of `run` stays plain blocking code.
+fn watch_signals() -> Arc<AtomicI32> {
+    let got = Arc::new(AtomicI32::new(0));
+    let seen = got.clone();
+    std::thread::spawn(move || {
+        let Ok(rt) = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+        else {
+            return;
+        };
+        rt.block_on(async move {
+            use tokio::signal::unix::{SignalKind, signal};
+            let (Ok(mut int), Ok(mut term)) = (
+                signal(SignalKind::interrupt()),
+                signal(SignalKind::terminate()),
+            ) else {
+                return;
+            };
+            loop {
+                let n = tokio::select! {
+                    _ = int.recv() => 2,
+                    _ = term.recv() => 15,
+                };
+                let _ = seen.compare_exchange(0, n, Ordering::SeqCst, Ordering::SeqCst);
+            }
+        });
+    });
+    got
 }
 
 /// The three processes, indexed by role, and what reads the world's output.
@@ -313,6 +360,8 @@ struct Procs {
     stderr: Option<std::thread::JoinHandle<()>>,
     /// When the world's mission clock started (real time), from its stderr.
     started: Arc<Mutex<Option<Instant>>>,
+    /// A signal to `tether run` (0: none yet).
+    signal: Arc<AtomicI32>,
 }
 
 impl Procs {
@@ -335,6 +384,7 @@ impl Procs {
             stdout: Some(stdout),
             stderr: Some(stderr),
             started,
+            signal: watch_signals(),
         })
     }
 
@@ -348,6 +398,10 @@ impl Procs {
         loop {
             if let Some(s) = self.get(Role::World).poll() {
                 return Ok(Watched::WorldEnded(s));
+            }
+            let sig = self.signal.load(Ordering::SeqCst);
+            if sig != 0 {
+                return Ok(Watched::Interrupted(sig));
             }
             let clock = *self.started.lock().unwrap_or_else(|e| e.into_inner());
             if let Some(t0) = clock {
@@ -420,6 +474,18 @@ impl Procs {
             }
             std::thread::sleep(Duration::from_millis(10));
         }
+    }
+
+    /// A signal reached `tether run`: the world is told (its pipe closed) and ends the mission,
+    /// logging a failed `mission_end`; it has 5 s before it is killed. Returns its stdout.
+    fn interrupt(&mut self) -> String {
+        drop(self.get(Role::World).pipe.take());
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while self.get(Role::World).poll().is_none() && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        self.wait_agents();
+        self.stop()
     }
 
     fn kill_all(&mut self) {

@@ -28,7 +28,9 @@ pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     drawn.check(&args.scenario)?;
     let events = drawn.log_path();
     let summary = match &events {
-        Some(path) => logged(&scenario, path, &args.scenario).inspect_err(|_| drawn.abandon(path))?,
+        Some(path) => {
+            logged(&scenario, path, &args.scenario).inspect_err(|_| drawn.abandon(path))?
+        }
         None => mission(&scenario, &mut NullSink, &args.scenario)?,
     };
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;

@@ -258,7 +258,7 @@ fn cut(
     let spacing = range.min(ugv_reach) / CANDIDATES_PER_RANGE;
     // Counted before any is made: the count is what bounds memory and time.
     let count = path.length() / spacing + path.vertex_count() as f64;
-    if !(count <= MAX_CANDIDATES as f64) {
+    if count.is_nan() || count > MAX_CANDIDATES as f64 {
         return Err(PlanError::TooManyCandidates {
             length: path.length(),
             spacing,

@@ -24,6 +24,10 @@ pub struct NetArgs {
     /// lockstep: every tick waits for all; realtime: the world follows the wall clock.
     #[arg(long, value_enum, default_value = "lockstep")]
     pub mode: Mode,
+    /// Started by `tether run`: the world takes stdin's closing (the parent gone, however it
+    /// died) as a stop and ends the mission; agents leave Ctrl-C to the world, which tells them.
+    #[arg(long, hide = true)]
+    pub parent_pipe: bool,
 }
 
 impl NetArgs {

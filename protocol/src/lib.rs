@@ -30,6 +30,8 @@ pub mod bus;
 pub mod cli;
 #[cfg(feature = "net")]
 pub mod shell;
+#[cfg(feature = "net")]
+pub mod stop;
 
 pub use events::{Event, LogLine, MissionStatus, PlanSegment, UavMode};
 pub use messages::{SiteUpdate, UavCommand, UavObservation, UgvCommand, UgvObservation, UgvStatus};

@@ -379,6 +379,11 @@ where
     A::PeerOut: Serialize,
     A::Cmd: Serialize,
 {
+    if args.net.parent_pipe {
+        // Under `tether run`, Ctrl-C reaches the whole process group: the world ends the
+        // mission and tells this agent, which must live to hear it and acknowledge.
+        tokio::spawn(async { while tokio::signal::ctrl_c().await.is_ok() {} });
+    }
     match fly_agent::<A>(&args).await {
         Ok(code) => code,
         Err((code, msg)) => {

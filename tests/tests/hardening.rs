@@ -35,7 +35,10 @@ fn under_ceiling(args: &[&str]) -> std::process::Output {
 fn plans_that_cannot_fit_in_memory_are_refused_naming_the_fields() {
     let f = field();
     let cases = [
-        ("slow-ugv.toml", f.replace("speed = 1.5 ", "speed = 1e-300 ")),
+        (
+            "slow-ugv.toml",
+            f.replace("speed = 1.5 ", "speed = 1e-300 "),
+        ),
         (
             "tiny-tank.toml",
             f.replace("fuel_capacity = 300.0 ", "fuel_capacity = 1e-4 "),
@@ -58,7 +61,11 @@ fn plans_that_cannot_fit_in_memory_are_refused_naming_the_fields() {
                 err.contains("uav.fuel_capacity"),
                 "{name} {cmd}: the error names the fields: {err}"
             );
-            assert!(t.elapsed().as_secs() < 20, "{name} {cmd} took {:?}", t.elapsed());
+            assert!(
+                t.elapsed().as_secs() < 20,
+                "{name} {cmd} took {:?}",
+                t.elapsed()
+            );
         }
     }
 }
@@ -124,7 +131,10 @@ fn run_refuses_before_spawning_what_sim_refuses() {
     let f = field();
     let cases = [
         ("dt-100.toml", f.replace("dt = 0.1 ", "dt = 100.0 ")),
-        ("delay-1e21.toml", format!("{f}\n[comms]\nmax_delay = 1e21\n")),
+        (
+            "delay-1e21.toml",
+            format!("{f}\n[comms]\nmax_delay = 1e21\n"),
+        ),
     ];
     for (name, text) in cases {
         let p = write(name, &text);
@@ -167,7 +177,11 @@ fn outputs_may_not_overwrite_the_scenario_or_each_other() {
     for cmd in ["sim", "run"] {
         let o = tether!(&[cmd, s, "--events", s]);
         assert_eq!(o.status.code(), Some(2), "{cmd}");
-        assert!(stderr(&o).contains("overwrite the scenario"), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("overwrite the scenario"),
+            "{}",
+            stderr(&o)
+        );
         let o = tether!(&[cmd, s, "--events", l, "--svg", l]);
         assert_eq!(o.status.code(), Some(2), "{cmd}");
         assert!(
@@ -186,13 +200,22 @@ fn a_failed_draw_leaves_no_scratch_log_behind() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(dir.join("pic.svg")).unwrap();
     let svg = dir.join("pic.svg");
-    let o = tether!(&["sim", "scenarios/field.toml", "--svg", svg.to_str().unwrap()]);
+    let o = tether!(&[
+        "sim",
+        "scenarios/field.toml",
+        "--svg",
+        svg.to_str().unwrap()
+    ]);
     assert_ne!(o.status.code(), Some(0), "{}", stderr(&o));
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(left, vec!["pic.svg".to_string()], "scratch files left: {left:?}");
+    assert_eq!(
+        left,
+        vec!["pic.svg".to_string()],
+        "scratch files left: {left:?}"
+    );
 }
 
 #[test]
@@ -202,7 +225,12 @@ fn an_honestly_failed_log_checks_and_a_dishonest_one_does_not() {
         &field().replace("max_time = 20000.0 ", "max_time = 100.0 "),
     );
     let log = out_dir!("hardening").join("short.jsonl");
-    let o = tether!(&["sim", short.to_str().unwrap(), "--events", log.to_str().unwrap()]);
+    let o = tether!(&[
+        "sim",
+        short.to_str().unwrap(),
+        "--events",
+        log.to_str().unwrap()
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let c = tether!(&["check", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
@@ -220,6 +248,102 @@ fn an_honestly_failed_log_checks_and_a_dishonest_one_does_not() {
     let c = tether!(&["check", liar.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(1), "{}", stdout(&c));
     for rule in ["coverage", "home", "status"] {
-        assert!(stdout(&c).contains(&format!("VIOLATION {rule}")), "{}", stdout(&c));
+        assert!(
+            stdout(&c).contains(&format!("VIOLATION {rule}")),
+            "{}",
+            stdout(&c)
+        );
     }
+}
+
+/// Processes whose command line carries `mission` (the run's children).
+fn holders_of(mission: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(cmd) = std::fs::read(e.path().join("cmdline")) else {
+            continue;
+        };
+        let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
+        if cmd.contains(mission) && !cmd.starts_with("sh ") {
+            out.push(cmd);
+        }
+    }
+    out
+}
+
+/// `tether run` of the paper mission in real time, signalled with `sig` after 3 s.
+fn signalled_run(sig: &str, name: &str) -> (std::process::Output, std::path::PathBuf, String) {
+    let log = out_dir!("hardening").join(format!("{name}.jsonl"));
+    let mission = format!("signal-{name}-{}", std::process::id());
+    let child = std::process::Command::new(tests::bin!())
+        .args([
+            "run",
+            "scenarios/paper.toml",
+            "--mode",
+            "realtime",
+            "--mission",
+            &mission,
+        ])
+        .arg("--events")
+        .arg(&log)
+        .current_dir(workspace_root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let k = std::process::Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    (child.wait_with_output().unwrap(), log, mission)
+}
+
+fn last_line_is_an_interrupted_end(log: &std::path::Path) {
+    let text = std::fs::read_to_string(log).unwrap();
+    assert!(text.ends_with('\n'), "the log ends on a whole line");
+    let last: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(last["kind"], "mission_end", "{last}");
+    assert_eq!(last["status"], "failed", "{last}");
+    assert!(
+        last["reason"].as_str().unwrap().starts_with("interrupted"),
+        "{last}"
+    );
+    let c = tether!(&["check", log.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
+}
+
+#[test]
+fn sigterm_or_sigint_to_tether_run_ends_the_mission_and_its_children() {
+    let _serial = tests::serial();
+    for (sig, code) in [("-TERM", 143), ("-INT", 130)] {
+        let (o, log, mission) = signalled_run(sig, &sig[1..].to_lowercase());
+        assert_eq!(o.status.code(), Some(code), "{sig}: {}", stderr(&o));
+        let summary: serde_json::Value =
+            serde_json::from_str(stdout(&o).lines().last().unwrap()).unwrap();
+        assert_eq!(summary["status"], "failed");
+        last_line_is_an_interrupted_end(&log);
+        assert!(
+            holders_of(&mission).is_empty(),
+            "{:?}",
+            holders_of(&mission)
+        );
+    }
+}
+
+#[test]
+fn sigkill_to_tether_run_stops_its_children_within_a_second() {
+    let _serial = tests::serial();
+    let (_, log, mission) = signalled_run("-KILL", "kill");
+    let gone = std::time::Instant::now();
+    while !holders_of(&mission).is_empty() && gone.elapsed().as_secs_f64() < 1.5 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(
+        holders_of(&mission).is_empty(),
+        "{:?}",
+        holders_of(&mission)
+    );
+    last_line_is_an_interrupted_end(&log);
 }

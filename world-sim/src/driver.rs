@@ -243,6 +243,15 @@ impl WorldDriver {
         self.end(reason, sink);
     }
 
+    /// The process was told to stop (a signal, or `tether run` gone): the mission ends failed,
+    /// reason "interrupted: ...", with its `mission_end` logged like any other end.
+    pub fn interrupt(&mut self, why: &str, sink: &mut dyn EventSink) {
+        if self.done {
+            return;
+        }
+        self.end(format!("interrupted: {why}"), sink);
+    }
+
     /// Ends the mission as failed for `reason`.
     fn end(&mut self, reason: String, sink: &mut dyn EventSink) {
         self.say(format!("world-sim: {reason}: the mission cannot go on"));

@@ -15,9 +15,9 @@ mod clock;
 mod driver;
 #[cfg(feature = "net")]
 pub mod fault_args;
+mod judge;
 #[cfg(feature = "net")]
 pub mod limit_args;
-mod judge;
 mod physics;
 #[cfg(feature = "net")]
 pub mod policy_args;

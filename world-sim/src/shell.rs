@@ -263,11 +263,17 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         Ok(x) => x,
         Err(e) => return infra(e),
     };
-    if let Err(code) = io
-        .join(&bus, Duration::from_secs_f64(args.join_timeout))
-        .await
-    {
-        return code;
+    let mut stop = protocol::stop::StopWatch::start(args.net.parent_pipe);
+    tokio::select! {
+        joined = io.join(&bus, Duration::from_secs_f64(args.join_timeout)) => {
+            if let Err(code) = joined {
+                return code;
+            }
+        }
+        cause = stop.next() => {
+            protocol::say!("world-sim: interrupted ({}) before the mission started", cause.describe());
+            return cause.exit_code();
+        }
     }
     let mut tee = TelemetrySink {
         inner: sink,
@@ -292,7 +298,14 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         protocol::say!("{MISSION_STARTED} (rtf {})", args.rtf);
     }
     let mut last_progress = Instant::now();
+    let mut stopped = None;
     while !driver.done() {
+        if let Some(cause) = stop.poll() {
+            driver.interrupt(&cause.describe(), &mut tee);
+            tee.publish().await;
+            stopped = Some(cause);
+            break;
+        }
         let clock = driver.clock();
         if let Some(due) = pace.due(clock.now()) {
             tokio::time::sleep_until(due.into()).await;
@@ -320,12 +333,18 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     }
     let wall = pace.started.elapsed().as_secs_f64();
     let summary = driver.summary();
-    let code = if summary.status == MissionStatus::Completed {
-        exit::OK
-    } else {
-        exit::MISSION
+    let code = match stopped {
+        Some(cause) => cause.exit_code(),
+        None if summary.status == MissionStatus::Completed => exit::OK,
+        None => exit::MISSION,
     };
-    let acks = io.finish(&driver, code).await;
+    // The agents end as for any failed mission; the world's own code says it was stopped.
+    let agents_code = if stopped.is_some() {
+        exit::MISSION
+    } else {
+        code
+    };
+    let acks = io.finish(&driver, agents_code).await;
     let line = summary_line(summary, args.net.mode, bus.rejects(), acks, wall);
     println!("{line}");
     bus.close().await;

@@ -145,12 +145,19 @@ struct Grid {
 impl Grid {
     fn new(p: &Euclidean) -> Grid {
         let n = p.xs.len();
-        let (x0, x1) = p.xs.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-        let (y0, y1) = p.ys.iter().fold((f64::MAX, f64::MIN), |(a, b), &y| (a.min(y), b.max(y)));
+        let (x0, x1) =
+            p.xs.iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        let (y0, y1) =
+            p.ys.iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), &y| (a.min(y), b.max(y)));
         let (w, h) = ((x1 - x0).max(1e-9), (y1 - y0).max(1e-9));
         // About two cities a cell: the k nearest then lie within two or three rings.
         let cells = (n / 2).max(1) as f64;
-        let cell = ((w * h) / cells).sqrt().max(w.max(h) / MAX_SIDE as f64).max(1e-9);
+        let cell = ((w * h) / cells)
+            .sqrt()
+            .max(w.max(h) / MAX_SIDE as f64)
+            .max(1e-9);
         let cols = ((w / cell).floor() as usize + 1).min(MAX_SIDE);
         let rows = ((h / cell).floor() as usize + 1).min(MAX_SIDE);
         let at = |i: usize| Self::cell_of(x0, y0, cell, cols, rows, p.xs[i], p.ys[i]);
@@ -169,7 +176,15 @@ impl Grid {
             cities[fill[c]] = i as u32;
             fill[c] += 1;
         }
-        Grid { x0, y0, cell, cols, rows, cities, starts }
+        Grid {
+            x0,
+            y0,
+            cell,
+            cols,
+            rows,
+            cities,
+            starts,
+        }
     }
 
     fn cell_of(x0: f64, y0: f64, cell: f64, cols: usize, rows: usize, x: f64, y: f64) -> usize {
@@ -180,7 +195,14 @@ impl Grid {
 
     /// The `k` nearest of city `i`: rings of cells outward until the ring's inner edge is
     /// beyond the `k`-th distance found (plus the metric's slack), then an exact selection.
-    fn nearest<M: Metric>(&self, metric: &M, p: &Euclidean, slack: f64, i: usize, k: usize) -> Vec<u32> {
+    fn nearest<M: Metric>(
+        &self,
+        metric: &M,
+        p: &Euclidean,
+        slack: f64,
+        i: usize,
+        k: usize,
+    ) -> Vec<u32> {
         let (x, y) = (p.xs[i], p.ys[i]);
         let home = Self::cell_of(self.x0, self.y0, self.cell, self.cols, self.rows, x, y);
         let (hc, hr) = ((home % self.cols) as isize, (home / self.cols) as isize);

@@ -153,7 +153,10 @@ fn nearest_neighbour_order<M: Metric>(
             order.extend(rest.into_iter().filter(|&c| !used[c as usize]));
             return order;
         }
-        let candidate = neighbours[at].iter().map(|&c| c as usize).find(|&c| !used[c]);
+        let candidate = neighbours[at]
+            .iter()
+            .map(|&c| c as usize)
+            .find(|&c| !used[c]);
         let next = candidate.unwrap_or_else(|| match &strips {
             Some(strip) => {
                 while used[strip[cursor] as usize] {
