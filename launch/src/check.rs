@@ -353,6 +353,7 @@ impl Walk {
             }
             Event::ProcessingStart { .. }
             | Event::ProcessingAbandoned { .. }
+            | Event::ProcessingSkipped { .. }
             | Event::ProcessingDone { .. }
             | Event::TargetUnserviceable { .. } => self.processing_event(t, &line.event, costs, r),
             Event::RefuelStart { x, y } => self.refuel_start(t, Point2::new(*x, *y), r),
@@ -463,10 +464,11 @@ impl Walk {
         self.ugv = Some(now);
     }
 
-    /// processing_start, _abandoned, _done and target_unserviceable.
+    /// processing_start, _abandoned, _skipped, _done and target_unserviceable.
     fn processing_event(&mut self, t: f64, e: &Event, costs: &[f64], r: &mut Report) {
         let (Event::ProcessingStart { target }
         | Event::ProcessingAbandoned { target }
+        | Event::ProcessingSkipped { target }
         | Event::ProcessingDone { target, .. }
         | Event::TargetUnserviceable { target, .. }) = *e
         else {
@@ -489,6 +491,15 @@ impl Walk {
                     self.total_ticks[target] = 0;
                 }
                 self.processing = None;
+            }
+            // An attempt that never began: the target must not be in processing.
+            Event::ProcessingSkipped { .. } => {
+                if self.processing == Some(target) {
+                    r.flag(
+                        Rule::Processing,
+                        format!("t={t}: skipped {target}, which was being processed"),
+                    );
+                }
             }
             Event::ProcessingDone { cost, .. } => self.processing_done(t, target, cost, costs, r),
             _ => self.unserviceable(t, target, costs, r),

@@ -83,6 +83,10 @@ pub struct Bus {
     keep_live: Mutex<Vec<zenoh::liveliness::LivelinessToken>>,
 }
 
+/// Where a process listens when neither `--listen` nor a Zenoh configuration says: loopback, a
+/// port of the system's choosing.
+pub const DEFAULT_LISTEN: &str = "tcp/127.0.0.1:0";
+
 /// Builds the Zenoh configuration from a file (if any) and the flags.
 pub fn zenoh_config(opts: &NetOptions) -> Result<zenoh::Config, BusError> {
     let mut cfg = match &opts.zenoh_config {
@@ -99,6 +103,11 @@ pub fn zenoh_config(opts: &NetOptions) -> Result<zenoh::Config, BusError> {
         }
     };
     let list = |v: &[String]| serde_json_list(v);
+    if opts.listen.is_empty() && opts.zenoh_config.is_none() {
+        // Nothing said: this machine only. Other hosts need an address given (--listen).
+        cfg.insert_json5("listen/endpoints", &list(&[DEFAULT_LISTEN.to_string()]))
+            .map_err(zerr)?;
+    }
     if !opts.listen.is_empty() {
         cfg.insert_json5("listen/endpoints", &list(&opts.listen))
             .map_err(|e| BusError::Endpoint(format!("--listen {:?}: {e}", opts.listen)))?;
@@ -126,9 +135,13 @@ fn reach(opts: &NetOptions) -> String {
             v.join(", ")
         }
     };
+    let listen = if opts.listen.is_empty() && opts.zenoh_config.is_none() {
+        format!("{DEFAULT_LISTEN} (the default: this machine only)")
+    } else {
+        list(&opts.listen)
+    };
     let mut s = format!(
-        "listening on {}; connecting to {}",
-        list(&opts.listen),
+        "listening on {listen}; connecting to {}",
         list(&opts.connect)
     );
     if let Some(p) = &opts.zenoh_config {

@@ -136,6 +136,9 @@ pub enum Event {
     ProcessingAbandoned {
         target: usize,
     },
+    ProcessingSkipped {
+        target: usize,
+    },
     SiteUpdate {
         segment: u32,
         x: f64,
@@ -198,6 +201,7 @@ impl Event {
             Event::ProcessingStart { .. } => "processing_start",
             Event::ProcessingDone { .. } => "processing_done",
             Event::ProcessingAbandoned { .. } => "processing_abandoned",
+            Event::ProcessingSkipped { .. } => "processing_skipped",
             Event::SiteUpdate { .. } => "site_update",
             Event::TargetDeferred { .. } => "target_deferred",
             Event::TargetUnserviceable { .. } => "target_unserviceable",

@@ -347,3 +347,100 @@ fn sigkill_to_tether_run_stops_its_children_within_a_second() {
     );
     last_line_is_an_interrupted_end(&log);
 }
+
+#[test]
+fn a_case_4_skip_at_arrival_is_logged_counted_and_checked() {
+    // A grid mission known to skip: paper, 10 targets, tank 50, ratio 0.5, seed index 2.
+    let dir = out_dir!("hardening").join("skip");
+    let _ = std::fs::remove_dir_all(&dir);
+    let files = dir.join("scenarios");
+    let o = tether!(&[
+        "sweep",
+        "--targets",
+        "10",
+        "--capacity",
+        "50",
+        "--ratio",
+        "0.5",
+        "--seeds",
+        "3",
+        "--policy",
+        "paper",
+        "--out",
+        dir.to_str().unwrap(),
+        "--write-scenarios",
+        files.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let runs = tests::csv_rows(&dir.join("runs.csv"));
+    let log = dir.join("skip.jsonl");
+    let file = files.join("t10-c50-r0.5-s0.25-2.toml");
+    let o = tether!(&[
+        "sim",
+        file.to_str().unwrap(),
+        "--events",
+        log.to_str().unwrap()
+    ]);
+    let s = tests::summary(&o);
+    let text = std::fs::read_to_string(&log).unwrap();
+    let logged = text
+        .lines()
+        .filter(|l| l.contains(r#""kind":"processing_skipped""#))
+        .count();
+    assert!(logged >= 1, "the mission skips a target at arrival");
+    assert_eq!(s["skipped"], logged as u64, "{s}");
+    assert_eq!(runs[2]["skipped"], logged.to_string());
+    // `abandoned` still counts only processing that began and stopped.
+    let abandoned = text
+        .lines()
+        .filter(|l| l.contains(r#""kind":"processing_abandoned""#))
+        .count();
+    assert_eq!(s["abandoned"], abandoned as u64, "{s}");
+    let c = tether!(&["check", log.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
+}
+
+#[test]
+fn a_process_without_listen_listens_on_loopback_only() {
+    let child = std::process::Command::new(tests::bin!())
+        .args([
+            "world",
+            "scenarios/field.toml",
+            "--mission",
+            "loopback-only",
+            "--join-timeout",
+            "3",
+        ])
+        .current_dir(workspace_root())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let mut listening = Vec::new();
+    for _ in 0..100 {
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        let ss = std::process::Command::new("ss")
+            .args(["-ltnpH"])
+            .output()
+            .unwrap();
+        listening = String::from_utf8_lossy(&ss.stdout)
+            .lines()
+            .filter(|l| l.contains(&format!("pid={pid},")))
+            .map(|l| l.split_whitespace().nth(3).unwrap_or("").to_string())
+            .collect();
+        if !listening.is_empty() {
+            break;
+        }
+    }
+    let o = child.wait_with_output().unwrap();
+    assert!(!listening.is_empty(), "the world listens somewhere");
+    assert!(
+        listening.iter().all(|a| a.starts_with("127.0.0.1:")),
+        "{listening:?}"
+    );
+    assert!(
+        stderr(&o).contains("tcp/127.0.0.1:0 (the default"),
+        "{}",
+        stderr(&o)
+    );
+}

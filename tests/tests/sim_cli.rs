@@ -3,7 +3,7 @@
 use serde_json::Value;
 use tests::{out_dir, stderr, stdout, summary, tether, workspace_root};
 
-const KEYS: [&str; 20] = [
+const KEYS: [&str; 21] = [
     "status",
     "reason",
     "targets",
@@ -18,6 +18,7 @@ const KEYS: [&str; 20] = [
     "deferred",
     "deferred_targets",
     "abandoned",
+    "skipped",
     "min_fuel",
     "fuel_depletions",
     "ticks",

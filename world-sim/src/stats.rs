@@ -31,6 +31,8 @@ pub struct Summary {
     /// Distinct targets deferred at least once.
     pub deferred_targets: u64,
     pub abandoned: u64,
+    /// Case 4 at arrival: attempts ended before their first tick (`processing_skipped`).
+    pub skipped: u64,
     /// fuel units, the lowest the UAV's tank went.
     pub min_fuel: f64,
     pub fuel_depletions: u64,
@@ -59,6 +61,7 @@ impl Summary {
             deferred: 0,
             deferred_targets: 0,
             abandoned: 0,
+            skipped: 0,
             min_fuel: 0.0,
             fuel_depletions: 0,
             ticks: 0,
@@ -80,6 +83,7 @@ pub struct Counters {
     /// Targets deferred at least once (bounded by the target count).
     pub deferred_set: std::collections::BTreeSet<usize>,
     pub abandoned: u64,
+    pub skipped: u64,
     pub min_fuel: f64,
     pub fuel_depletions: u64,
     pub rejected_commands: u64,

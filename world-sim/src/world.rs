@@ -494,6 +494,10 @@ impl World {
                     },
                 );
             }
+            PlannerEvent::ProcessingSkipped { target } => {
+                self.counters.skipped += 1;
+                sink.emit(t, Event::ProcessingSkipped { target: *target });
+            }
             PlannerEvent::Abort { reason } => {
                 self.finish(t, judge::abort(reason), sink);
             }
@@ -542,6 +546,7 @@ impl World {
             deferred: c.deferred,
             deferred_targets: c.deferred_set.len() as u64,
             abandoned: c.abandoned,
+            skipped: c.skipped,
             min_fuel: c.min_fuel,
             fuel_depletions: c.fuel_depletions,
             ticks: self.clock.tick,

@@ -108,6 +108,8 @@ record! {
     faults_injected: u64,
     /// Frames dropped off the network (always 0 in-process).
     rejected: u64,
+    /// Case 4 at arrival: attempts ended before their first tick.
+    skipped: u64,
 }
 
 impl Record {
@@ -141,6 +143,7 @@ impl Record {
             rejected_commands: s.rejected_commands,
             faults_injected: s.faults_injected,
             rejected: 0,
+            skipped: s.skipped,
         }
     }
 
@@ -209,7 +212,7 @@ mod tests {
         let line = format!(
             "{},paper,completed,ok,{}",
             ["0"; 9].join(","),
-            ["0"; 16].join(",")
+            ["0"; 17].join(",")
         );
         let mut r = Record::from_csv(&line).unwrap();
         r.reason = "say \"why\", twice".into();

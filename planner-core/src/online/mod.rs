@@ -139,6 +139,9 @@ pub enum PlannerEvent {
     },
     /// `target` is given up after `attempts` abandoned attempts.
     TargetUnserviceable { target: usize, attempts: u32 },
+    /// Case 4 at arrival: processing `target` even one tick would lose the UGV, so the attempt
+    /// ends before it began (counted as an abandonment by the planner, which retries it).
+    ProcessingSkipped { target: usize },
     /// No safe way on exists; the mission cannot continue.
     Abort { reason: String },
 }
@@ -202,6 +205,8 @@ pub struct OnlinePlanner {
     /// The site moved off the plan since the last take-off (so the plan ahead is stale).
     deviated: bool,
     abandoned: Vec<u32>,
+    /// The target the UAV was told to process last tick (its attempt has begun).
+    processing: Option<usize>,
     dedicated_failures: Vec<u32>,
     /// The current attempt on remaining[0] is a dedicated one.
     dedicated: bool,
@@ -226,6 +231,7 @@ impl OnlinePlanner {
             learner: CostLearner::new(&params),
             deviated: false,
             abandoned: vec![0; n],
+            processing: None,
             dedicated_failures: vec![0; n],
             dedicated: false,
             segment_open: false,
@@ -271,6 +277,7 @@ impl OnlinePlanner {
             && self.cursor.in_segment >= 1
         {
             self.learner.finished(done, self.ticks.burn);
+            self.processing = None;
             self.cursor.pop_front();
             self.dedicated = false;
         }
@@ -388,6 +395,7 @@ impl OnlinePlanner {
         let current = self.cursor.path_ticks_to(view.position, self.cursor.site);
         if current <= budget || !self.policy.replans() {
             self.learner.processing(target);
+            self.processing = Some(target);
             return UavAction::Process { target };
         }
         if budget >= 0 {
@@ -398,10 +406,15 @@ impl OnlinePlanner {
                 self.cursor.cut_to(a);
                 *new_site = Some(self.move_site(point, SiteReason::Backtrack, events));
                 self.learner.processing(target);
+                self.processing = Some(target);
                 return UavAction::Process { target };
             }
         }
-        // Case 4: abandon; the segment's targets go to the front of the next one.
+        // Case 4: abandon; the segment's targets go to the front of the next one. Before its
+        // first tick of processing there is nothing for the world to see: say so in the log.
+        if self.processing.take() != Some(target) {
+            events.push(PlannerEvent::ProcessingSkipped { target });
+        }
         self.deviated = true;
         self.defer(0..self.cursor.in_segment, events);
         self.abandoned[target] += 1;
