@@ -305,11 +305,7 @@ pub fn run(args: &FaultsArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErr
             load_with_faults(
                 &args.scenario,
                 Some(seed),
-                crate::input::MissionFlags {
-                    faults: &args.faults,
-                    policy: &args.policy,
-                    limits: &args.limits,
-                },
+                crate::input::mission_flags!(args),
             )
         })
         .collect::<Result<Vec<_>, _>>()?;

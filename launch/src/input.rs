@@ -14,6 +14,19 @@ pub fn load_scenario(path: &Path, seed: Option<u64>) -> Result<Scenario, CliErro
         .map_err(|e| CliError::Input(e.to_string()))
 }
 
+/// The mission flags of a command's arguments (`sim`, `run` and `faults` all have `faults`,
+/// `policy` and `limits`).
+macro_rules! mission_flags {
+    ($args:expr) => {
+        $crate::input::MissionFlags {
+            faults: &$args.faults,
+            policy: &$args.policy,
+            limits: &$args.limits,
+        }
+    };
+}
+pub(crate) use mission_flags;
+
 /// The flags a mission is loaded with, on top of its file.
 pub struct MissionFlags<'a> {
     pub faults: &'a world_sim::FaultArgs,

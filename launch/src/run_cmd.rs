@@ -238,11 +238,7 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     let scenario = crate::input::load_with_faults(
         &args.scenario,
         args.seed,
-        crate::input::MissionFlags {
-            faults: &args.faults,
-            policy: &args.policy,
-            limits: &args.limits,
-        },
+        crate::input::mission_flags!(args),
     )?;
     world_sim::policy_args::refuse_oracle(&scenario).map_err(CliError::Input)?;
     // What `sim` refuses (no plan, a mission the online planner cannot fly safely) is refused

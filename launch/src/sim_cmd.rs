@@ -14,11 +14,7 @@ pub fn run(args: &SimArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     let scenario = load_with_faults(
         &args.scenario,
         args.seed,
-        crate::input::MissionFlags {
-            faults: &args.faults,
-            policy: &args.policy,
-            limits: &args.limits,
-        },
+        crate::input::mission_flags!(args),
     )?;
     for w in scenario.bound_warnings() {
         eprintln!("tether: {w}");

@@ -251,6 +251,22 @@ impl Pacer {
     }
 }
 
+/// Waits for both agents, unless told to stop first (then there is no mission to end).
+async fn join_or_stop(
+    io: &mut WorldIo,
+    bus: &Bus,
+    args: &WorldArgs,
+    stop: &mut protocol::stop::StopWatch,
+) -> Result<(), u8> {
+    tokio::select! {
+        joined = io.join(bus, Duration::from_secs_f64(args.join_timeout)) => joined,
+        cause = stop.next() => {
+            protocol::say!("world-sim: interrupted ({}) before the mission started", cause.describe());
+            Err(cause.exit_code())
+        }
+    }
+}
+
 async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) -> u8 {
     let bus = match protocol::shell::open(&args.net.options(), Role::World).await {
         Ok(b) => b,
@@ -264,16 +280,8 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         Err(e) => return infra(e),
     };
     let mut stop = protocol::stop::StopWatch::start(args.net.parent_pipe);
-    tokio::select! {
-        joined = io.join(&bus, Duration::from_secs_f64(args.join_timeout)) => {
-            if let Err(code) = joined {
-                return code;
-            }
-        }
-        cause = stop.next() => {
-            protocol::say!("world-sim: interrupted ({}) before the mission started", cause.describe());
-            return cause.exit_code();
-        }
+    if let Err(code) = join_or_stop(&mut io, &bus, args, &mut stop).await {
+        return code;
     }
     let mut tee = TelemetrySink {
         inner: sink,
