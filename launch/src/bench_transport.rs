@@ -24,6 +24,7 @@ fn ping_frame_len(mission: &str) -> usize {
         seq: 1000,
         tick: 1000,
         sim_time: 0.0,
+        part: None,
     };
     protocol::codec::encode(&h, &vec![0xA5u8; PING_BODY]).len()
 }

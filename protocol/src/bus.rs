@@ -83,6 +83,9 @@ pub struct Bus {
     keep_live: Mutex<Vec<zenoh::liveliness::LivelinessToken>>,
 }
 
+/// Bytes: the largest message Zenoh itself reassembles, a frame plus room for Zenoh's headers.
+pub const ZENOH_MAX_MESSAGE: usize = codec::MAX_FRAME + (64 << 10);
+
 /// Where a process listens when neither `--listen` nor a Zenoh configuration says: loopback, a
 /// port of the system's choosing.
 pub const DEFAULT_LISTEN: &str = "tcp/127.0.0.1:0";
@@ -116,6 +119,13 @@ pub fn zenoh_config(opts: &NetOptions) -> Result<zenoh::Config, BusError> {
         cfg.insert_json5("connect/endpoints", &list(&opts.connect))
             .map_err(|e| BusError::Endpoint(format!("--connect {:?}: {e}", opts.connect)))?;
     }
+    // Zenoh refuses larger messages before buffering them: no frame of the protocol is larger
+    // (a mission's large messages go in parts), so whatever is larger is an attack.
+    cfg.insert_json5(
+        "transport/link/rx/max_message_size",
+        &ZENOH_MAX_MESSAGE.to_string(),
+    )
+    .map_err(zerr)?;
     if opts.zenoh_config.is_none() {
         cfg.insert_json5(
             "connect/retry",
@@ -213,15 +223,24 @@ impl Bus {
         let mission = self.mission.clone();
         let rejects = self.rejects.clone();
         let key_name = key.clone();
+        let parts = Mutex::new(codec::Reassembly::default());
         let sub = self
             .session
             .declare_subscriber(key)
             .callback(move |sample| {
                 let bytes = sample.payload().to_bytes();
-                match codec::decode::<T>(&bytes, &mission, sender) {
-                    Ok(frame) => {
+                let whole = codec::decode_part(&bytes, &mission, sender)
+                    .and_then(|(h, body)| parts.lock().expect("not poisoned").push(h, body));
+                let decoded = match whole {
+                    Ok(Some((h, body))) => codec::decode_body::<T>(&body).map(|b| Some((h, b))),
+                    Ok(None) => Ok(None),
+                    Err(r) => Err(r),
+                };
+                match decoded {
+                    Ok(Some(frame)) => {
                         let _ = tx.send(frame);
                     }
+                    Ok(None) => {}
                     Err(r) => reject(&rejects, &key_name, &r),
                 }
             })
@@ -373,11 +392,12 @@ impl Pub {
             seq: self.seq,
             tick,
             sim_time,
+            part: None,
         };
-        self.publisher
-            .put(codec::encode(&header, body))
-            .await
-            .map_err(zerr)
+        for frame in codec::encode_frames(&header, body) {
+            self.publisher.put(frame).await.map_err(zerr)?;
+        }
+        Ok(())
     }
 
     /// Frames published so far.

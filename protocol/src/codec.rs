@@ -5,6 +5,12 @@
 //! another protocol version or another mission is told apart from garbage and rejected for that
 //! reason, without trusting its body. Decoding is bounded ([`MAX_FRAME`]): bytes off the network
 //! cannot make it allocate without limit.
+//!
+//! A message whose body is over [`PART_BYTES`] (a plan over a huge area, the spec of tens of
+//! thousands of targets) goes as several frames, its parts, each with the message's header and
+//! its place (`part`); a [`Reassembly`] per key puts them back together, holding at most one
+//! message of at most [`MAX_MESSAGE`] bytes. So every frame on the wire stays under the limit,
+//! and the mission's own messages always arrive.
 
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -13,10 +19,24 @@ use thiserror::Error;
 use crate::Role;
 
 /// Bumped whenever the bytes of any message change meaning.
-pub const PROTOCOL_VERSION: u16 = 2;
+pub const PROTOCOL_VERSION: u16 = 3;
 
 /// Largest frame accepted, bytes. A tick's messages are tens of bytes; plans are the largest.
 pub const MAX_FRAME: usize = 1 << 20;
+
+/// Largest body sent in one frame, bytes: larger bodies are split into parts of this size.
+pub const PART_BYTES: usize = 512 << 10;
+
+/// Largest message put back together from parts, bytes (128 parts).
+pub const MAX_MESSAGE: usize = 64 << 20;
+
+/// Where a frame's body sits in a message sent in parts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Part {
+    /// From 0.
+    pub index: u32,
+    pub count: u32,
+}
 
 /// What precedes every body on the wire.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -30,6 +50,8 @@ pub struct Header {
     pub tick: u64,
     /// s, the sim time the sender stamped.
     pub sim_time: f64,
+    /// `Some` when the message goes in parts (every part carries the same header but this).
+    pub part: Option<Part>,
 }
 
 /// Why a frame was dropped. Each is counted (see [`RejectCounts`]), never fatal.
@@ -86,20 +108,87 @@ fn config() -> impl bincode::config::Config {
     bincode::config::standard().with_limit::<MAX_FRAME>()
 }
 
-/// Encodes `header` then `body`.
+fn message_config() -> impl bincode::config::Config {
+    bincode::config::standard().with_limit::<MAX_MESSAGE>()
+}
+
+/// Encodes `header` then `body` as one frame.
 pub fn encode<T: Serialize>(header: &Header, body: &T) -> Vec<u8> {
+    let b = bincode::serde::encode_to_vec(body, message_config())
+        .expect("protocol messages always encode");
+    frame(header, &b)
+}
+
+fn frame(header: &Header, body: &[u8]) -> Vec<u8> {
     let mut out = bincode::serde::encode_to_vec(header, config()).expect("a header always encodes");
-    let b = bincode::serde::encode_to_vec(body, config()).expect("protocol messages always encode");
-    out.extend_from_slice(&b);
+    out.extend_from_slice(body);
     out
 }
 
-/// Decodes a frame for `mission` whose key only `sender` may publish on.
+/// Encodes a message as the frames that carry it: one, or its parts when the body is over
+/// [`PART_BYTES`].
+pub fn encode_frames<T: Serialize>(header: &Header, body: &T) -> Vec<Vec<u8>> {
+    let b = bincode::serde::encode_to_vec(body, message_config())
+        .expect("protocol messages always encode");
+    if b.len() <= PART_BYTES {
+        return vec![frame(header, &b)];
+    }
+    let count = b.len().div_ceil(PART_BYTES) as u32;
+    b.chunks(PART_BYTES)
+        .enumerate()
+        .map(|(i, chunk)| {
+            let part = Some(Part {
+                index: i as u32,
+                count,
+            });
+            frame(
+                &Header {
+                    part,
+                    ..header.clone()
+                },
+                chunk,
+            )
+        })
+        .collect()
+}
+
+/// Decodes a frame for `mission` whose key only `sender` may publish on (a part of a larger
+/// message is [`Reassembly`]'s to put together: use [`decode_part`] for keys that carry them).
 pub fn decode<T: DeserializeOwned>(
     bytes: &[u8],
     mission: &str,
     sender: Role,
 ) -> Result<(Header, T), Reject> {
+    let (header, body) = decode_part(bytes, mission, sender)?;
+    if header.part.is_some() {
+        return Err(Reject::Garbage(
+            "a part of a message where whole ones are expected".into(),
+        ));
+    }
+    Ok((header, decode_body(body)?))
+}
+
+/// A message's body, from its bytes (one frame's, or its parts' put together).
+pub fn decode_body<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, Reject> {
+    // bincode's limit bounds what decoding may claim in memory (a segment's in-memory size is
+    // several times its bytes), so a message is allowed MAX_MESSAGE whatever its length.
+    let (body, used): (T, usize) = bincode::serde::decode_from_slice(bytes, message_config())
+        .map_err(|e| Reject::Garbage(e.to_string()))?;
+    if used != bytes.len() {
+        return Err(Reject::Garbage(format!(
+            "{} trailing bytes",
+            bytes.len() - used
+        )));
+    }
+    Ok(body)
+}
+
+/// Checks a frame's header (version, mission, sender) and returns it with the body's bytes.
+pub fn decode_part<'a>(
+    bytes: &'a [u8],
+    mission: &str,
+    sender: Role,
+) -> Result<(Header, &'a [u8]), Reject> {
     if bytes.len() > MAX_FRAME {
         return Err(Reject::Oversized(bytes.len()));
     }
@@ -122,15 +211,70 @@ pub fn decode<T: DeserializeOwned>(
             expected: sender,
         });
     }
-    let (body, rest): (T, usize) = bincode::serde::decode_from_slice(&bytes[used..], config())
-        .map_err(|e| Reject::Garbage(e.to_string()))?;
-    if used + rest != bytes.len() {
-        return Err(Reject::Garbage(format!(
-            "{} trailing bytes",
-            bytes.len() - used - rest
-        )));
+    Ok((header, &bytes[used..]))
+}
+
+/// Puts the parts of one key's messages back together: at most one message in progress (a part
+/// of a newer one drops it), parts in order (Zenoh delivers one publisher's frames in order; a
+/// gap drops the message), at most [`MAX_MESSAGE`] bytes.
+#[derive(Debug, Default)]
+pub struct Reassembly {
+    /// The message in progress: its header (`part` cleared), the next index, its bytes so far.
+    open: Option<(Header, u32, Vec<u8>)>,
+}
+
+impl Reassembly {
+    /// A frame's header and body: the whole message when this completes one (or was one).
+    pub fn push(
+        &mut self,
+        header: Header,
+        body: &[u8],
+    ) -> Result<Option<(Header, Vec<u8>)>, Reject> {
+        let Some(part) = header.part else {
+            return Ok(Some((header, body.to_vec())));
+        };
+        let most = MAX_MESSAGE.div_ceil(PART_BYTES) as u32;
+        if part.count < 2
+            || part.count > most
+            || part.index >= part.count
+            || body.len() > PART_BYTES
+        {
+            self.open = None;
+            return Err(Reject::Garbage(format!(
+                "part {} of {} ({} bytes) is not a part of a message of at most {MAX_MESSAGE} bytes",
+                part.index,
+                part.count,
+                body.len()
+            )));
+        }
+        let whole = Header {
+            part: None,
+            ..header
+        };
+        let continues = self
+            .open
+            .as_ref()
+            .is_some_and(|(h, next, _)| h.seq == whole.seq && *next == part.index);
+        if part.index == 0 {
+            self.open = Some((whole, 0, Vec::with_capacity(body.len())));
+        } else if !continues {
+            self.open = None;
+            return Err(Reject::Garbage(format!(
+                "part {} of message {} without the parts before it",
+                part.index, whole.seq
+            )));
+        }
+        let (h, next, bytes) = self.open.as_mut().expect("opened above");
+        bytes.extend_from_slice(body);
+        *next += 1;
+        if *next < part.count {
+            return Ok(None);
+        }
+        let h = h.clone();
+        let bytes = std::mem::take(bytes);
+        self.open = None;
+        Ok(Some((h, bytes)))
     }
-    Ok((header, body))
 }
 
 #[cfg(test)]
@@ -149,7 +293,63 @@ mod tests {
             seq,
             tick: 5,
             sim_time: 1.25,
+            part: None,
         }
+    }
+
+    #[test]
+    fn a_large_message_goes_in_parts_and_comes_back_whole() {
+        let body: Vec<u8> = (0..(2 * PART_BYTES + 1000))
+            .map(|i| (i % 251) as u8)
+            .collect();
+        let frames = encode_frames(&header(9), &body);
+        assert_eq!(frames.len(), 3);
+        assert!(frames.iter().all(|f| f.len() <= MAX_FRAME));
+        let mut r = Reassembly::default();
+        let mut out = None;
+        for f in &frames {
+            let (h, b) = decode_part(f, "m1", Role::Uav).unwrap();
+            assert!(
+                decode::<Vec<u8>>(f, "m1", Role::Uav).is_err(),
+                "a part is not a message"
+            );
+            out = r.push(h, b).unwrap().or(out);
+        }
+        let (h, bytes) = out.expect("complete after the last part");
+        assert_eq!(h, header(9));
+        assert_eq!(decode_body::<Vec<u8>>(&bytes).unwrap(), body);
+        // A small message stays one frame, byte for byte what `encode` gives.
+        assert_eq!(
+            encode_frames(&header(1), &7u32),
+            vec![encode(&header(1), &7u32)]
+        );
+    }
+
+    #[test]
+    fn parts_out_of_order_or_too_many_are_dropped() {
+        let body = vec![1u8; PART_BYTES * 2];
+        let frames = encode_frames(&header(3), &body);
+        let part = |i: usize| decode_part(&frames[i], "m1", Role::Uav).unwrap();
+        let mut r = Reassembly::default();
+        let (h, b) = part(1);
+        assert!(r.push(h, b).is_err(), "part 1 without part 0");
+        // A newer message's first part replaces an unfinished one.
+        let (h, b) = part(0);
+        assert_eq!(r.push(h, b).unwrap(), None);
+        let newer = encode_frames(&header(4), &body);
+        let (h, b) = decode_part(&newer[0], "m1", Role::Uav).unwrap();
+        assert_eq!(r.push(h, b).unwrap(), None);
+        let (h, b) = part(2);
+        assert!(r.push(h, b).is_err(), "the older message was dropped");
+        // A claim of more parts than MAX_MESSAGE allows.
+        let huge = Header {
+            part: Some(Part {
+                index: 0,
+                count: 10_000,
+            }),
+            ..header(5)
+        };
+        assert!(r.push(huge, &[0u8; 10]).is_err());
     }
 
     #[test]

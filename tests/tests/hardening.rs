@@ -444,3 +444,44 @@ fn a_process_without_listen_listens_on_loopback_only() {
         stderr(&o)
     );
 }
+
+#[test]
+fn a_mission_whose_plan_is_megabytes_flies_as_three_processes_as_in_process() {
+    // 26,667 segments along a 1,600 km tour: the UAV's first command carries a plan of over a
+    // megabyte, which goes in parts; the processes must write `sim`'s log byte for byte.
+    let text = "name = \"big\"\nseed = 1\ndepot = [500000.0, 500000.0]\n\
+        [area]\nwidth = 1000000.0\nheight = 1000000.0\n\
+        [uav]\nspeed = 5.0\nfuel_capacity = 60.0\nfuel_per_metre = 1.0\nrefuel_time = 1.0\n\
+        [ugv]\nspeed = 5.0\nturn_rate = 1.0\n\
+        [targets]\npoints = [[100000.0, 500000.0], [900000.0, 500000.0]]\n\
+        [processing]\nmodel = \"uniform\"\nmin = 1.0\nmax = 5.0\n\
+        [sim]\ndt = 0.1\nmax_time = 20.0\n";
+    let scenario = write("big-plan.toml", text);
+    let dir = out_dir!("hardening");
+    let (a, b) = (dir.join("big-sim.jsonl"), dir.join("big-run.jsonl"));
+    let sim = tether!(&[
+        "sim",
+        scenario.to_str().unwrap(),
+        "--events",
+        a.to_str().unwrap()
+    ]);
+    assert_eq!(sim.status.code(), Some(1), "{}", stderr(&sim));
+    let _serial = tests::serial();
+    let run = tether!(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--events",
+        b.to_str().unwrap()
+    ]);
+    assert_eq!(run.status.code(), Some(1), "{}", stderr(&run));
+    let log = std::fs::read(&a).unwrap();
+    assert!(
+        log.len() > 2_000_000,
+        "the plan is large: {} bytes of log",
+        log.len()
+    );
+    assert!(
+        log == std::fs::read(&b).unwrap(),
+        "run and sim wrote different logs"
+    );
+}

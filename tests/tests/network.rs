@@ -237,6 +237,7 @@ fn bad_frames(mission: &str) -> Vec<(&'static str, String, Vec<u8>)> {
         seq: 1,
         tick: 0,
         sim_time: 0.0,
+        part: None,
     };
     let ack = protocol::wire::Ack {
         rejected: Default::default(),
@@ -445,4 +446,71 @@ fn a_second_process_in_a_taken_role_refuses_to_start() {
         stderr(&wo)
     );
     assert_eq!((ao.status.code(), go.status.code()), (Some(0), Some(0)));
+}
+
+/// Zenoh refuses frames over the protocol's limit before buffering them: two 100 MB frames sent
+/// to a waiting world leave its peak memory far below their size.
+#[test]
+fn oversized_frames_are_refused_before_they_are_buffered() {
+    if !have_python_zenoh() {
+        return;
+    }
+    let _serial = serial();
+    let port = tests::free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let mission = format!("rss-{}", std::process::id());
+    let mut world = Command::new(bin!())
+        .args([
+            "world",
+            "scenarios/field.toml",
+            "--mission",
+            &mission,
+            "--listen",
+            &endpoint,
+        ])
+        .args(["--join-timeout", "20"])
+        .current_dir(workspace_root())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(800));
+    let script = r#"
+import json, sys, time, zenoh
+mission, endpoint = sys.argv[1], sys.argv[2]
+conf = zenoh.Config()
+conf.insert_json5("mode", '"peer"')
+conf.insert_json5("scouting/multicast/enabled", "false")
+conf.insert_json5("connect/endpoints", json.dumps([endpoint]))
+s = zenoh.open(conf)
+time.sleep(1.0)
+big = bytes(100 * 1024 * 1024)
+for key in ["uav/cmd", "ugv/cmd"]:
+    s.put(f"tether/{mission}/{key}", big)
+time.sleep(2.0)
+s.close()
+print("sent")
+"#;
+    let py = Command::new("python3")
+        .args(["-c", script, &mission, &endpoint])
+        .output()
+        .unwrap();
+    assert!(
+        py.status.success(),
+        "{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    let status = std::fs::read_to_string(format!("/proc/{}/status", world.id())).unwrap();
+    let peak_kb: u64 = status
+        .lines()
+        .find(|l| l.starts_with("VmHWM:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse().ok())
+        .unwrap();
+    let _ = world.kill();
+    let _ = world.wait();
+    eprintln!("world peak after two 100 MB frames: {peak_kb} kB");
+    assert!(
+        peak_kb < 50_000,
+        "the world peaked at {peak_kb} kB after two 100 MB frames"
+    );
 }

@@ -124,6 +124,7 @@ async fn intrude(
         seq: 1,
         tick: 0,
         sim_time: 0.0,
+        part: None,
     };
     let forged = protocol::codec::encode(&header, &b"forged".to_vec());
     // What it hears of the mission (its own puts come back to it locally: not counted).
