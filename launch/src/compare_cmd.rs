@@ -5,6 +5,7 @@
 
 use crate::cli::{CompareArgs, SweepArgs};
 use crate::exit::{CliError, EXIT_OK};
+use crate::input::load_scenario;
 use crate::sweep::grid::Grid;
 use crate::sweep::stats::{Headline, Stat, headline_table, headlines};
 use crate::sweep::{DEFAULT_POLICIES, fly_all, grid_with_priors, plural, runs_csv};
@@ -16,17 +17,17 @@ pub fn run(args: &CompareArgs, out: &mut dyn std::io::Write) -> Result<u8, CliEr
     if args.seeds == 0 {
         return Err(CliError::Input("--seeds must be at least 1".into()));
     }
-    for (flag, v) in [
-        ("--expected-cost", args.expected_cost),
-        ("--reserve-per-target", args.reserve_per_target),
-    ] {
-        if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(CliError::Input(format!(
-                "{flag} must be a non-negative number of fuel units, got {v}"
-            )));
-        }
+    // The priors flags as `sim` checks them; what they leave says whether `reserve` can fly.
+    let mut probe = load_scenario(&args.scenario, None)?;
+    world_sim::PolicyArgs {
+        policy: None,
+        expected_cost: args.expected_cost,
+        reserve_per_target: args.reserve_per_target,
     }
-    let (grid, left_out) = grid(args).map_err(CliError::Input)?;
+    .apply(&mut probe)
+    .map_err(CliError::Input)?;
+    let reserve_declared = probe.params.planner.reserve().is_some();
+    let (grid, left_out) = grid(args, reserve_declared).map_err(CliError::Input)?;
     let threads = args.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -81,35 +82,29 @@ pub fn run(args: &CompareArgs, out: &mut dyn std::io::Write) -> Result<u8, CliEr
 /// The study: the scenario as its own one cell, with the policy flags applied to every
 /// mission. With no `--policy`, `reserve` is left out (and said so) when nothing declares its
 /// reserve.
-fn grid(args: &CompareArgs) -> Result<(Grid, Option<String>), String> {
-    let sweep = |policy: String| SweepArgs {
-        scenario: Some(args.scenario.clone()),
-        seeds: Some(args.seeds),
-        policy: Some(policy),
-        baseline: args.baseline,
-        ..SweepArgs::default()
-    };
-    let priors = (args.expected_cost, args.reserve_per_target);
-    if let Some(p) = &args.policy {
-        return Ok((
-            grid_with_priors(&sweep(p.clone()), priors.0, priors.1)?,
-            None,
-        ));
-    }
-    match grid_with_priors(&sweep(DEFAULT_POLICIES.into()), priors.0, priors.1) {
-        Ok(g) => Ok((g, None)),
-        Err(e) if e.contains("policy \"reserve\"") => {
+fn grid(args: &CompareArgs, reserve_declared: bool) -> Result<(Grid, Option<String>), String> {
+    let (policies, note) = match &args.policy {
+        Some(p) => (p.clone(), None),
+        None if reserve_declared => (DEFAULT_POLICIES.to_string(), None),
+        None => {
             let others: Vec<&str> = DEFAULT_POLICIES
                 .split(',')
                 .filter(|p| *p != Policy::Reserve.as_str())
                 .collect();
-            let g = grid_with_priors(&sweep(others.join(",")), priors.0, priors.1)?;
             let note = "note: reserve left out: it needs --reserve-per-target FUEL or \
                         --expected-cost FUEL (or planner.reserve_per_target in the scenario)";
-            Ok((g, Some(note.into())))
+            (others.join(","), Some(note.to_string()))
         }
-        Err(e) => Err(e),
-    }
+    };
+    let sweep = SweepArgs {
+        scenario: Some(args.scenario.clone()),
+        seeds: Some(args.seeds),
+        policy: Some(policies),
+        baseline: args.baseline,
+        ..SweepArgs::default()
+    };
+    let grid = grid_with_priors(&sweep, args.expected_cost, args.reserve_per_target)?;
+    Ok((grid, note))
 }
 
 pub const TABLE_COLUMNS: &str = "policy,runs,completed,success_rate,fuel_depletions,\

@@ -116,7 +116,17 @@ impl FileBase {
         }
         if g.targets || g.capacity || g.cost_scale {
             let n = cell.targets as f64;
-            let time = generous_max_time(s, n, cost_bounds(&model).1).max(s.sim.max_time);
+            let u = &s.params.uav;
+            let side = s.area.width.max(s.area.height);
+            let time = super::scenario::generous_max_time(
+                u.speed,
+                u.fuel_per_metre,
+                u.refuel_time,
+                side,
+                n,
+                cost_bounds(&model).1,
+            )
+            .max(s.sim.max_time);
             set(&mut t, "sim", "max_time", Value::Float(time));
         }
         set(&mut t, "planner", "policy", policy.as_str().into());
@@ -162,16 +172,4 @@ pub fn cost_bounds(model: &ProcessingModel) -> (f64, f64) {
             (mean, values.iter().cloned().fold(0.0, f64::max))
         }
     }
-}
-
-/// s: three times the time to hover through every cost at its largest, fly the area's longer
-/// side per target and refuel once per target, plus an hour (the sweep's own rule).
-fn generous_max_time(s: &Scenario, targets: f64, max_cost: f64) -> f64 {
-    let u = &s.params.uav;
-    let side = s.area.width.max(s.area.height);
-    (3600.0
-        + 3.0
-            * targets
-            * (max_cost / (u.speed * u.fuel_per_metre) + side / u.speed + u.refuel_time))
-        .ceil()
 }

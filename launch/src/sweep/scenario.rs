@@ -38,6 +38,21 @@ pub fn mission_toml(
     }
 }
 
+/// s, a study mission's time limit: three times the time to hover through every cost at its
+/// largest (`max_cost`, fuel units), fly the area's `side` (m) per target and refuel once per
+/// target, plus an hour. `speed` m/s, `fuel_per_metre`, `refuel_time` s: the UAV's.
+pub fn generous_max_time(
+    speed: f64,
+    fuel_per_metre: f64,
+    refuel_time: f64,
+    side: f64,
+    targets: f64,
+    max_cost: f64,
+) -> f64 {
+    (3600.0 + 3.0 * targets * (max_cost / (speed * fuel_per_metre) + side / speed + refuel_time))
+        .ceil()
+}
+
 /// Fuel units, the smallest and largest cost of the uniform model a cell's cost scale gives.
 pub fn uniform_costs(cell: &Cell) -> (f64, f64) {
     let max_cost = cell.cost_scale * cell.capacity;
@@ -57,11 +72,7 @@ pub fn scenario_toml(
     let mean_cost = (min_cost + max_cost) / 2.0;
     let a = fixed.area;
     let n = cell.targets as f64;
-    // Generous: three times the time to hover through every cost at its largest, fly an area's
-    // side per target and refuel once per target, plus an hour.
-    let max_time = (3600.0
-        + 3.0 * n * (max_cost / (UAV_SPEED * FUEL_PER_METRE) + a / UAV_SPEED + REFUEL_TIME))
-        .ceil();
+    let max_time = generous_max_time(UAV_SPEED, FUEL_PER_METRE, REFUEL_TIME, a, n, max_cost);
     let mut s = String::new();
     let _ = writeln!(
         s,

@@ -149,8 +149,10 @@ fn nearest_neighbour_order<M: Metric>(
     order.push(0u32);
     for step in 1..n {
         if step % CLOCK_EVERY == 0 && out_of_time() {
-            let rest = strips.clone().unwrap_or_else(|| (0..n as u32).collect());
-            order.extend(rest.into_iter().filter(|&c| !used[c as usize]));
+            match &strips {
+                Some(strip) => order.extend(strip.iter().copied().filter(|&c| !used[c as usize])),
+                None => order.extend((0..n as u32).filter(|&c| !used[c as usize])),
+            }
             return order;
         }
         let candidate = neighbours[at]
