@@ -8,7 +8,7 @@ use crate::cli::{BenchTransportArgs, PongArgs};
 use crate::exit::CliError;
 use protocol::Role;
 use protocol::bus::{Bus, NetOptions};
-use protocol::shell::{wait_for_peers, wait_matched};
+use protocol::shell::{wait_for_tokens, wait_matched};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -21,6 +21,7 @@ fn ping_frame_len(mission: &str) -> usize {
         version: protocol::codec::PROTOCOL_VERSION,
         mission: mission.to_string(),
         sender: Role::World,
+        instance: 1,
         seq: 1000,
         tick: 1000,
         sim_time: 0.0,
@@ -177,7 +178,7 @@ async fn ping(opts: &NetOptions, count: u64) -> Result<Vec<f64>, CliError> {
     let mut peers = protocol::shell::peers(&bus).await.map_err(infra)?;
     let mut pub_ = bus.publisher(k.bench_ping()).await.map_err(infra)?;
     bus.announce().await.map_err(infra)?;
-    wait_for_peers(&mut peers, &[Role::Uav], Duration::from_secs(20), &bus)
+    wait_for_tokens(&mut peers, &[Role::Uav], Duration::from_secs(20), &bus)
         .await
         .map_err(infra)?;
     wait_matched(&[&pub_], Duration::from_secs(20))
@@ -188,7 +189,7 @@ async fn ping(opts: &NetOptions, count: u64) -> Result<Vec<f64>, CliError> {
     for i in 0..count + 100 {
         let t0 = Instant::now();
         pub_.send(i, 0.0, &body).await.map_err(infra)?;
-        match tokio::time::timeout(Duration::from_secs(5), pongs.recv()).await {
+        match tokio::time::timeout(Duration::from_secs(5), pongs.recv_any()).await {
             Ok(Some(_)) => {}
             _ => return Err(infra("a pong did not come back within 5 s")),
         }
@@ -216,7 +217,7 @@ pub fn pong(args: &PongArgs) -> u8 {
             return protocol::exit::INFRA;
         };
         if bus.announce().await.is_err()
-            || wait_for_peers(&mut peers, &[Role::World], Duration::from_secs(20), &bus)
+            || wait_for_tokens(&mut peers, &[Role::World], Duration::from_secs(20), &bus)
                 .await
                 .is_err()
             || wait_matched(&[&pub_], Duration::from_secs(20))
@@ -226,7 +227,7 @@ pub fn pong(args: &PongArgs) -> u8 {
             return protocol::exit::INFRA;
         }
         for _ in 0..args.count + 100 {
-            match tokio::time::timeout(Duration::from_secs(5), pings.recv()).await {
+            match tokio::time::timeout(Duration::from_secs(5), pings.recv_any()).await {
                 Ok(Some((h, body))) => {
                     if pub_.send(h.tick, 0.0, &body).await.is_err() {
                         return protocol::exit::INFRA;

@@ -11,6 +11,7 @@
 //!   and losses.
 
 use crate::Role;
+use crate::admit::Inbox;
 use crate::codec::{self, Header, PROTOCOL_VERSION, Reject, RejectCounts};
 use crate::keys::{BadMissionId, Keys};
 use crate::peers::PeerEvent;
@@ -207,15 +208,13 @@ impl Bus {
             seq: 0,
             mission: self.mission.clone(),
             role: self.role,
+            instance: self.instance,
         })
     }
 
-    /// Decoded frames from `sender` on `key`; anything else is counted and dropped.
-    pub async fn subscribe<T>(
-        &self,
-        key: String,
-        sender: Role,
-    ) -> Result<mpsc::UnboundedReceiver<(Header, T)>, BusError>
+    /// Decoded frames from `sender` on `key`; anything else is counted and dropped. Which of
+    /// them count is the receiver's to say ([`Inlet::recv`]).
+    pub async fn subscribe<T>(&self, key: String, sender: Role) -> Result<Inlet<T>, BusError>
     where
         T: DeserializeOwned + Send + 'static,
     {
@@ -223,6 +222,7 @@ impl Bus {
         let mission = self.mission.clone();
         let rejects = self.rejects.clone();
         let key_name = key.clone();
+        let rx_key = key.clone();
         let parts = Mutex::new(codec::Reassembly::default());
         let sub = self
             .session
@@ -247,7 +247,17 @@ impl Bus {
             .await
             .map_err(zerr)?;
         self.keep.lock().expect("not poisoned").push(sub);
-        Ok(rx)
+        Ok(Inlet {
+            rx,
+            inbox: Inbox::default(),
+            rejects: self.rejects.clone(),
+            key: rx_key,
+        })
+    }
+
+    /// Counts a frame the receiver turned down after decoding (one that does not name it).
+    pub fn reject(&self, key: &str, r: &Reject) {
+        reject(&self.rejects, key, r);
     }
 
     /// Declares this process alive (`alive/<role>`), for as long as the bus lives.
@@ -368,12 +378,47 @@ impl ObserverPub {
     }
 }
 
+/// A key's decoded frames, taken only from the process bound to the sender's role and each
+/// sequence number once ([`crate::admit::Inbox`]); the rest is counted and dropped.
+pub struct Inlet<T> {
+    rx: mpsc::UnboundedReceiver<(Header, T)>,
+    inbox: Inbox,
+    rejects: Arc<Mutex<RejectCounts>>,
+    key: String,
+}
+
+impl<T> Inlet<T> {
+    /// The next frame from the process `bound` to the sender's role (`None`: the bus is gone).
+    /// Cancel-safe: a frame is taken and judged without an await between.
+    pub async fn recv(&mut self, bound: Option<u64>) -> Option<(Header, T)> {
+        loop {
+            let (h, m) = self.rx.recv().await?;
+            match self.inbox.admit(&h, bound) {
+                Ok(()) => return Some((h, m)),
+                Err(r) => reject(&self.rejects, &self.key, &r),
+            }
+        }
+    }
+
+    /// The next frame from any process, each one's numbers once (a key anyone may ask on).
+    pub async fn recv_any(&mut self) -> Option<(Header, T)> {
+        loop {
+            let (h, m) = self.rx.recv().await?;
+            match self.inbox.admit_any(&h) {
+                Ok(()) => return Some((h, m)),
+                Err(r) => reject(&self.rejects, &self.key, &r),
+            }
+        }
+    }
+}
+
 /// A typed publisher with its own sequence numbers.
 pub struct Pub {
     publisher: zenoh::pubsub::Publisher<'static>,
     seq: u64,
     mission: String,
     role: Role,
+    instance: u64,
 }
 
 impl Pub {
@@ -389,6 +434,7 @@ impl Pub {
             version: PROTOCOL_VERSION,
             mission: self.mission.clone(),
             sender: self.role,
+            instance: self.instance,
             seq: self.seq,
             tick,
             sim_time,

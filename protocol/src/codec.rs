@@ -19,7 +19,7 @@ use thiserror::Error;
 use crate::Role;
 
 /// Bumped whenever the bytes of any message change meaning.
-pub const PROTOCOL_VERSION: u16 = 3;
+pub const PROTOCOL_VERSION: u16 = 4;
 
 /// Largest frame accepted, bytes. A tick's messages are tens of bytes; plans are the largest.
 pub const MAX_FRAME: usize = 1 << 20;
@@ -44,7 +44,10 @@ pub struct Header {
     pub version: u16,
     pub mission: String,
     pub sender: Role,
-    /// Per sender and key, counting from 1.
+    /// The sending process, a random number drawn at its start (its liveliness token's): frames
+    /// are accepted only from the process bound to the role ([`crate::admit`]).
+    pub instance: u64,
+    /// Per sender and key, counting from 1: a receiver takes each number once, in order.
     pub seq: u64,
     /// The tick the sender was in.
     pub tick: u64,
@@ -67,6 +70,17 @@ pub enum Reject {
     Mission { got: String, expected: String },
     #[error("frame from {got:?}, only {expected:?} sends on this key")]
     Role { got: Role, expected: Role },
+    #[error("frame {seq} on this key again (the last taken was {last}): a replay")]
+    Replay { seq: u64, last: u64 },
+    #[error("frame from process {got:x}, not the one that holds the role ({})", bound_name(.bound))]
+    Instance { got: u64, bound: Option<u64> },
+}
+
+fn bound_name(b: &Option<u64>) -> String {
+    match b {
+        Some(i) => format!("{i:x}"),
+        None => "none yet".into(),
+    }
 }
 
 /// Rejected frames by reason: the summary's `rejected` object.
@@ -77,6 +91,12 @@ pub struct RejectCounts {
     pub version: u64,
     pub mission: u64,
     pub role: u64,
+    /// A sequence number seen before on its key from the same process.
+    #[serde(default)]
+    pub replay: u64,
+    /// A frame from a process that does not hold the sender's role in this mission.
+    #[serde(default)]
+    pub instance: u64,
 }
 
 impl RejectCounts {
@@ -87,11 +107,19 @@ impl RejectCounts {
             Reject::Version { .. } => self.version += 1,
             Reject::Mission { .. } => self.mission += 1,
             Reject::Role { .. } => self.role += 1,
+            Reject::Replay { .. } => self.replay += 1,
+            Reject::Instance { .. } => self.instance += 1,
         }
     }
 
     pub fn total(&self) -> u64 {
-        self.oversized + self.garbage + self.version + self.mission + self.role
+        self.oversized
+            + self.garbage
+            + self.version
+            + self.mission
+            + self.role
+            + self.replay
+            + self.instance
     }
 
     /// Adds another process's counts.
@@ -101,6 +129,8 @@ impl RejectCounts {
         self.version += o.version;
         self.mission += o.mission;
         self.role += o.role;
+        self.replay += o.replay;
+        self.instance += o.instance;
     }
 }
 
@@ -214,9 +244,10 @@ pub fn decode_part<'a>(
     Ok((header, &bytes[used..]))
 }
 
-/// Puts the parts of one key's messages back together: at most one message in progress (a part
-/// of a newer one drops it), parts in order (Zenoh delivers one publisher's frames in order; a
-/// gap drops the message), at most [`MAX_MESSAGE`] bytes.
+/// Puts the parts of one key's messages back together: at most one message in progress (the
+/// first part of another one replaces it), parts in order (Zenoh delivers one publisher's frames
+/// in order; a part that does not continue the open message is dropped), at most
+/// [`MAX_MESSAGE`] bytes.
 #[derive(Debug, Default)]
 pub struct Reassembly {
     /// The message in progress: its header (`part` cleared), the next index, its bytes so far.
@@ -251,14 +282,13 @@ impl Reassembly {
             part: None,
             ..header
         };
-        let continues = self
-            .open
-            .as_ref()
-            .is_some_and(|(h, next, _)| h.seq == whole.seq && *next == part.index);
+        let continues = self.open.as_ref().is_some_and(|(h, next, _)| {
+            (h.instance, h.seq) == (whole.instance, whole.seq) && *next == part.index
+        });
         if part.index == 0 {
             self.open = Some((whole, 0, Vec::with_capacity(body.len())));
         } else if !continues {
-            self.open = None;
+            // A stray part (lost neighbours, or someone else's) leaves the open message be.
             return Err(Reject::Garbage(format!(
                 "part {} of message {} without the parts before it",
                 part.index, whole.seq
@@ -290,6 +320,7 @@ mod tests {
             version: PROTOCOL_VERSION,
             mission: "m1".into(),
             sender: Role::Uav,
+            instance: 0xabc,
             seq,
             tick: 5,
             sim_time: 1.25,
@@ -341,6 +372,14 @@ mod tests {
         assert_eq!(r.push(h, b).unwrap(), None);
         let (h, b) = part(2);
         assert!(r.push(h, b).is_err(), "the older message was dropped");
+        // That stray part cost the open message nothing.
+        let (h, b) = decode_part(&newer[1], "m1", Role::Uav).unwrap();
+        assert_eq!(r.push(h, b).unwrap(), None);
+        let (h, b) = decode_part(&newer[2], "m1", Role::Uav).unwrap();
+        assert!(
+            r.push(h, b).unwrap().is_some(),
+            "the newer message completes"
+        );
         // A claim of more parts than MAX_MESSAGE allows.
         let huge = Header {
             part: Some(Part {

@@ -76,6 +76,14 @@ impl Keys {
     pub fn refusal(&self, role: crate::Role) -> String {
         format!("{}/{}/refusal", self.root, role.as_str())
     }
+    /// agent -> world, until the spec arrives: a process asks for its role.
+    pub fn join(&self, role: crate::Role) -> String {
+        format!("{}/{}/join", self.root, role.as_str())
+    }
+    /// world -> agents: a role asked for is held by another process.
+    pub fn taken(&self) -> String {
+        format!("{}/world/taken", self.root)
+    }
     /// All liveliness tokens of this mission.
     pub fn alive_all(&self) -> String {
         format!("{}/alive/*/*", self.root)

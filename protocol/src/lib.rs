@@ -7,12 +7,14 @@
 //! schema (docs/events.md). `codec` is the one module that turns messages into bytes and
 //! validates what comes back (bincode 2; docs/protocol.md), `keys` the one module of key
 //! expressions. `faults` and `links` are the fault model and its wiring to a mission's links;
-//! `driver` is the agent side of a tick and `peers` who holds each role, both sans-IO.
+//! `driver` is the agent side of a tick, `peers` who holds each role and `admit` which frames
+//! of theirs count, all sans-IO.
 //!
 //! With the `net` feature (on by default) it also has the IO half: `bus` (a typed bus over a
 //! Zenoh session), `shell` (what every process shell shares) and `cli` (the role flags). It is
 //! the only library crate that knows Zenoh, and only there.
 
+pub mod admit;
 pub mod codec;
 pub mod driver;
 pub mod events;

@@ -2,13 +2,13 @@
 //! publishers), and the agent processes' loop, which only moves frames between the bus and an
 //! [`AgentDriver`]. Nothing here decides anything about a tick.
 
-use crate::bus::{Bus, Pub};
+use crate::Role;
+use crate::bus::{Bus, Inlet, Pub};
 use crate::cli::AgentArgs;
 use crate::driver::{Agent, AgentDriver};
 use crate::exit;
-use crate::peers::{PeerChange, PeerEvent, Peers};
-use crate::wire::{Ack, End, Mode, Refusal, SpecMsg, spec_hash};
-use crate::{Role, codec::Header};
+use crate::peers::{Claim, PeerChange, PeerEvent, Peers};
+use crate::wire::{Ack, End, Join, Mode, Refusal, SpecMsg, Taken, spec_hash};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::time::{Duration, Instant};
@@ -65,9 +65,6 @@ impl PeerWatch {
 
     /// The next change that matters (`None`: the bus is gone).
     pub async fn next(&mut self) -> Option<PeerChange> {
-        if let Some(c) = self.peers.poll_queued() {
-            return Some(c);
-        }
         loop {
             let ev = match self.peers.poll_timeout() {
                 Some(at) => tokio::select! {
@@ -90,6 +87,26 @@ impl PeerWatch {
     pub fn has(&self, r: Role) -> bool {
         self.peers.has(r)
     }
+
+    /// The instance holding `r`: the only one whose frames count.
+    pub fn bound(&self, r: Role) -> Option<u64> {
+        self.peers.bound(r)
+    }
+
+    /// Whether any other process's token for `r` is live.
+    pub fn seen(&self, r: Role) -> bool {
+        self.peers.seen(r)
+    }
+
+    /// See [`Peers::claim`].
+    pub fn claim(&mut self, r: Role, instance: u64) -> Claim {
+        self.peers.claim(r, instance)
+    }
+
+    /// See [`Peers::bind`].
+    pub fn bind(&mut self, r: Role, instance: u64) -> Option<PeerChange> {
+        self.peers.bind(r, instance)
+    }
 }
 
 /// The mission's processes as `bus`'s process sees them.
@@ -101,54 +118,46 @@ pub async fn peers(bus: &Bus) -> Result<PeerWatch, crate::bus::BusError> {
     ))
 }
 
-/// Waits until every role in `need` is held, then a moment more for tokens still on their way;
-/// refuses when another process already holds this one's role.
-pub async fn wait_for_peers(
+/// The error of a join that timed out waiting for `missing` (what, in words).
+pub fn join_timeout(bus: &Bus, timeout: Duration, missing: &str, them: bool) -> ShellError {
+    ShellError::Join(format!(
+        "timed out after {} s waiting for the {missing} of mission {:?} ({}): start {} with the same --mission, reachable at these endpoints, or give a longer --join-timeout",
+        timeout.as_secs_f64(),
+        bus.mission,
+        bus.reach,
+        if them { "them" } else { "it" }
+    ))
+}
+
+/// The processes of `roles` as a join timeout names them ("the uav-agent and the ugv-agent").
+pub fn process_names(roles: &[Role]) -> String {
+    let names: Vec<&str> = roles.iter().map(|r| r.process_name()).collect();
+    names.join(" and the ")
+}
+
+/// Waits until a token of every role in `need` is live (no protocol spoken: for tools such as
+/// `bench transport` that pair with a process of their own).
+pub async fn wait_for_tokens(
     peers: &mut PeerWatch,
     need: &[Role],
     timeout: Duration,
     bus: &Bus,
 ) -> Result<(), ShellError> {
-    let mission = bus.mission.as_str();
     let deadline = Instant::now() + timeout;
-    let duplicate = |r: Role| ShellError::Duplicate {
-        role: r,
-        mission: mission.to_string(),
-    };
-    let me = peers.peers.role();
-    while !need.iter().all(|&r| peers.has(r)) {
+    while !need.iter().all(|&r| peers.seen(r)) {
         let left = deadline.saturating_duration_since(Instant::now());
-        match tokio::time::timeout(left, peers.next()).await {
-            Ok(Some(PeerChange::Duplicate(r))) if r == me => return Err(duplicate(r)),
-            Ok(Some(_)) => {}
-            Ok(None) | Err(_) => {
-                let missing: Vec<&str> = need
-                    .iter()
-                    .filter(|&&r| !peers.has(r))
-                    .map(|r| r.process_name())
-                    .collect();
-                return Err(ShellError::Join(format!(
-                    "timed out after {} s waiting for the {} of mission {mission:?} ({}): start {} with the same --mission, reachable at these endpoints, or give a longer --join-timeout",
-                    timeout.as_secs_f64(),
-                    missing.join(" and the "),
-                    bus.reach,
-                    if missing.len() == 1 { "it" } else { "them" }
-                )));
-            }
-        }
-    }
-    // The holder of this role may be reachable only through a peer met a moment ago.
-    let settle = Instant::now() + SETTLE;
-    while let Ok(Some(c)) = tokio::time::timeout_at(settle.into(), peers.next()).await {
-        if c == PeerChange::Duplicate(me) {
-            return Err(duplicate(me));
+        if !matches!(tokio::time::timeout(left, peers.next()).await, Ok(Some(_))) {
+            let missing: Vec<Role> = need.iter().copied().filter(|&r| !peers.seen(r)).collect();
+            return Err(join_timeout(
+                bus,
+                timeout,
+                &process_names(&missing),
+                missing.len() > 1,
+            ));
         }
     }
     Ok(())
 }
-
-/// How long a joining process listens for another holder of its role after meeting the others.
-const SETTLE: Duration = Duration::from_millis(150);
 
 /// Waits until each publisher has a matched subscriber.
 pub async fn wait_matched(pubs: &[&Pub], timeout: Duration) -> Result<(), ShellError> {
@@ -202,16 +211,21 @@ fn infra(e: impl std::fmt::Display) -> Stop {
 
 /// An agent process's subscriptions and publishers.
 struct AgentIo<A: Agent> {
-    spec: UnboundedReceiver<(Header, SpecMsg)>,
-    obs: UnboundedReceiver<(Header, A::Obs)>,
-    peer_in: UnboundedReceiver<(Header, A::PeerIn)>,
-    end: UnboundedReceiver<(Header, End)>,
+    spec: Inlet<SpecMsg>,
+    taken: Inlet<Taken>,
+    obs: Inlet<A::Obs>,
+    peer_in: Inlet<A::PeerIn>,
+    end: Inlet<End>,
     peers: PeerWatch,
+    join: Pub,
     cmd: Pub,
     radio: Pub,
     ack: Pub,
     refusal: Pub,
 }
+
+/// How often an agent asks for its role until the spec comes.
+const JOIN_EVERY: Duration = Duration::from_millis(100);
 
 impl<A: Agent> AgentIo<A>
 where
@@ -224,10 +238,12 @@ where
         let k = &bus.keys;
         let io = Self {
             spec: bus.subscribe(k.spec(), Role::World).await?,
+            taken: bus.subscribe(k.taken(), Role::World).await?,
             obs: bus.subscribe(k.observation(A::ROLE), Role::World).await?,
             peer_in: bus.subscribe(k.radio(A::PEER), A::PEER).await?,
             end: bus.subscribe(k.end(), Role::World).await?,
             peers: peers(bus).await?,
+            join: bus.publisher(k.join(A::ROLE)).await?,
             cmd: bus.publisher(k.command(A::ROLE)).await?,
             radio: bus.publisher(k.radio(A::ROLE)).await?,
             ack: bus.publisher(k.ack(A::ROLE)).await?,
@@ -237,20 +253,14 @@ where
         Ok(io)
     }
 
-    /// Meets the world and the other agent, then takes the mission spec and checks it.
+    /// Asks the world for this process's role until a spec naming it arrives (binding the world
+    /// that sent it and the peer it names), then checks the spec.
     async fn join(&mut self, bus: &Bus, args: &AgentArgs) -> Result<SpecMsg, Stop> {
         let join = Duration::from_secs_f64(args.join_timeout);
-        wait_for_peers(&mut self.peers, &[Role::World, A::PEER], join, bus)
-            .await
-            .map_err(|e| (e.exit_code(), e.to_string()))?;
+        let spec = self.ask(bus, join).await?;
         wait_matched(&[&self.cmd, &self.radio, &self.ack, &self.refusal], join)
             .await
             .map_err(infra)?;
-        let spec = tokio::select! {
-            Some((_, s)) = self.spec.recv() => s,
-            Some(PeerChange::Lost(r)) = self.peers.next() => return Err(infra(ShellError::Lost(r))),
-            _ = tokio::time::sleep(join) => return Err(infra("no mission spec from the world")),
-        };
         if let Err((code, reason)) = check_spec::<A>(&spec, args.net.mode) {
             // The world ends the mission with the reason at once instead of waiting for us.
             let refusal = Refusal {
@@ -258,7 +268,8 @@ where
             };
             let _ = self.refusal.send(0, 0.0, &refusal).await;
             // It arrived once the world ends the mission; acknowledge the end as usual.
-            if let Ok(Some(_)) = tokio::time::timeout(join, self.end.recv()).await {
+            let world = self.peers.bound(Role::World);
+            if let Ok(Some(_)) = tokio::time::timeout(join, self.end.recv(world)).await {
                 let ack = Ack {
                     rejected: bus.rejects(),
                 };
@@ -267,6 +278,43 @@ where
             return Err((code, reason));
         }
         Ok(spec)
+    }
+
+    /// The join itself: `Join` every [`JOIN_EVERY`] until the spec names this process, or the
+    /// world says another holds the role (exit 2), or `timeout` passes.
+    async fn ask(&mut self, bus: &Bus, timeout: Duration) -> Result<SpecMsg, Stop> {
+        let deadline = tokio::time::Instant::now() + timeout;
+        let mut every = tokio::time::interval(JOIN_EVERY);
+        loop {
+            tokio::select! {
+                _ = every.tick() => self.join.send(0, 0.0, &Join).await.map_err(infra)?,
+                Some((h, spec)) = self.spec.recv_any() => {
+                    // A spec naming another process is the world's word to someone else.
+                    if spec.agents.get(A::ROLE) == Some(bus.instance) {
+                        self.peers.bind(Role::World, h.instance);
+                        if let Some(peer) = spec.agents.get(A::PEER) {
+                            self.peers.bind(A::PEER, peer);
+                        }
+                        return Ok(spec);
+                    }
+                }
+                Some((_, t)) = self.taken.recv_any() => {
+                    if (t.role, t.instance) == (A::ROLE, bus.instance) {
+                        let e = ShellError::Duplicate { role: A::ROLE, mission: bus.mission.clone() };
+                        return Err((e.exit_code(), e.to_string()));
+                    }
+                }
+                Some(_) = self.peers.next() => {}
+                _ = tokio::time::sleep_until(deadline) => {
+                    let missing = if self.peers.seen(Role::World) {
+                        format!("mission spec from the world-sim (it starts once the {} have joined)", process_names(&[Role::Uav, Role::Ugv]))
+                    } else {
+                        Role::World.process_name().to_string()
+                    };
+                    return Err(infra(join_timeout(bus, timeout, &missing, false)));
+                }
+            }
+        }
     }
 
     /// Publishes what the driver stepped: the radio message, then the command.
@@ -282,6 +330,16 @@ where
                 .map_err(infra)?;
         }
         Ok(())
+    }
+
+    /// The world re-sent the spec (a ugv-agent joined again, real time): the peer it names is
+    /// the one whose radio counts.
+    fn respec(&mut self, spec: &SpecMsg, me: u64) {
+        if spec.agents.get(A::ROLE) == Some(me)
+            && let Some(peer) = spec.agents.get(A::PEER)
+        {
+            self.peers.bind(A::PEER, peer);
+        }
     }
 
     /// A change among the other processes: whether the mission can go on.
@@ -407,9 +465,10 @@ where
     let mut driver = AgentDriver::new(agent, &spec.faults, spec.dt, spec.mode);
     loop {
         tokio::select! {
-            Some((_, obs)) = io.obs.recv() => driver.observation(obs),
-            Some((h, m)) = io.peer_in.recv() => driver.peer_message(h.seq, h.tick, m),
-            Some((_, end)) = io.end.recv() => return Ok(io.finish(bus, end).await),
+            Some((_, obs)) = io.obs.recv(io.peers.bound(Role::World)) => driver.observation(obs),
+            Some((h, m)) = io.peer_in.recv(io.peers.bound(A::PEER)) => driver.peer_message(h.seq, h.tick, m),
+            Some((_, end)) = io.end.recv(io.peers.bound(Role::World)) => return Ok(io.finish(bus, end).await),
+            Some((_, s)) = io.spec.recv(io.peers.bound(Role::World)) => io.respec(&s, bus.instance),
             Some(c) = io.peers.next() => io.peer_change(c, spec.mode)?,
         }
         io.send(&mut driver, spec.dt).await?;

@@ -45,6 +45,40 @@ pub struct SpecMsg {
     pub mode: Mode,
     /// The fault model every receiver applies (its seed resolved).
     pub faults: crate::faults::FaultProfile,
+    /// The processes the world bound to the agents' roles (their instances; 0 in-process): an
+    /// agent flies only a spec that names it, and takes radio only from the peer it names.
+    pub agents: Agents,
+}
+
+/// The instance of the process holding each agent role.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Agents {
+    pub uav: u64,
+    pub ugv: u64,
+}
+
+impl Agents {
+    /// The instance named for `role` (`None` for the world, which the header names).
+    pub fn get(&self, role: crate::Role) -> Option<u64> {
+        match role {
+            crate::Role::Uav => Some(self.uav),
+            crate::Role::Ugv => Some(self.ugv),
+            crate::Role::World => None,
+        }
+    }
+}
+
+/// agent -> world, until the spec arrives: this process (the header's instance) asks for its
+/// role. Re-sent, so one lost on the way, or sent before the world listened, costs nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Join;
+
+/// world -> agents: the role `role` is held by another process, so the one with `instance`
+/// must not start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Taken {
+    pub role: crate::Role,
+    pub instance: u64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

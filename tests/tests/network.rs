@@ -234,6 +234,7 @@ fn bad_frames(mission: &str) -> Vec<(&'static str, String, Vec<u8>)> {
         version,
         mission: mission.to_string(),
         sender,
+        instance: 1,
         seq: 1,
         tick: 0,
         sim_time: 0.0,
@@ -389,7 +390,7 @@ fn two_missions_on_one_network_run_as_if_alone() {
         let sum = summary(&wo);
         assert_eq!(
             sum["rejected"],
-            serde_json::json!({"oversized":0,"garbage":0,"version":0,"mission":0,"role":0}),
+            serde_json::json!({"oversized":0,"garbage":0,"version":0,"mission":0,"role":0,"replay":0,"instance":0}),
             "nothing of the other mission reached mission {i}"
         );
         assert!(
@@ -512,5 +513,140 @@ print("sent")
     assert!(
         peak_kb < 50_000,
         "the world peaked at {peak_kb} kB after two 100 MB frames"
+    );
+}
+
+/// Frames heard on a mission's keys (telemetry aside), the first `most` of them.
+type Capture = std::sync::Arc<std::sync::Mutex<Vec<(String, Vec<u8>)>>>;
+
+async fn capture(
+    session: &zenoh::Session,
+    mission: &str,
+    most: usize,
+) -> (Capture, zenoh::pubsub::Subscriber<()>) {
+    let got: Capture = Default::default();
+    let g = got.clone();
+    let sub = session
+        .declare_subscriber(format!("tether/{mission}/**"))
+        .callback(move |sample| {
+            let key = sample.key_expr().as_str().to_string();
+            let mut g = g.lock().unwrap();
+            if !key.contains("/telemetry/") && g.len() < most {
+                g.push((key, sample.payload().to_bytes().into_owned()));
+            }
+        })
+        .await
+        .unwrap();
+    (got, sub)
+}
+
+/// Item 9 of the hardening issue: frames of an earlier run of the same mission id, frames of
+/// this run played back, forged `End` frames and liveliness tokens of processes that never
+/// speak are all counted or ignored, and the mission's log is what it would be alone.
+#[test]
+fn replayed_forged_and_mute_frames_change_nothing() {
+    let _serial = serial();
+    let mission = format!("replay-{}", std::process::id());
+    let sc = scenario("replay", "random = 12");
+    let injector = Host::local();
+    let rt = runtime();
+    let session = rt.block_on(plain_session(&injector.endpoint, &[]));
+    let run = |log: &Path| {
+        let (w, a, g) = (Host::local(), Host::local(), Host::local());
+        start_mission(
+            bin!(),
+            sc.to_str().unwrap(),
+            &[
+                s("--seed"),
+                s("3"),
+                s("--events"),
+                s(log.to_str().unwrap()),
+                s("--connect"),
+                injector.endpoint.clone(),
+            ],
+            &common(&mission, "lockstep"),
+            [&w, &a, &g],
+        )
+    };
+    // A first run of this mission id, every frame captured.
+    let (old, sub) = rt.block_on(capture(&session, &mission, 100_000));
+    let outs =
+        run(&out_dir!("network").join("replay-first.jsonl")).finish(Duration::from_secs(120));
+    tests::assert_all_completed(&outs);
+    drop(sub);
+    let old = std::mem::take(&mut *old.lock().unwrap());
+    assert!(old.len() > 100, "{} frames captured", old.len());
+    // Tokens for every role from a process that never speaks the protocol.
+    let tokens: Vec<_> = rt.block_on(async {
+        let mut v = Vec::new();
+        for role in ["world", "uav", "ugv"] {
+            let key = format!("tether/{mission}/alive/{role}/deadbeef");
+            v.push(session.liveliness().declare_token(key).await.unwrap());
+        }
+        v
+    });
+    let log = out_dir!("network").join("replay-second.jsonl");
+    let (live, sub) = rt.block_on(capture(&session, &mission, 300));
+    let Mission {
+        mut world,
+        uav,
+        ugv,
+    } = run(&log);
+    let forged_end = |seq| {
+        let header = protocol::codec::Header {
+            version: protocol::codec::PROTOCOL_VERSION,
+            mission: mission.clone(),
+            sender: protocol::Role::World,
+            instance: 0x5eed,
+            seq,
+            tick: 1,
+            sim_time: 0.1,
+            part: None,
+        };
+        let end = protocol::wire::End {
+            status: "completed".into(),
+            exit_code: 0,
+        };
+        protocol::codec::encode(&header, &end)
+    };
+    let (mut played, mut old_at) = (0usize, 0usize);
+    rt.block_on(async {
+        let start = Instant::now();
+        while world.try_wait().unwrap().is_none() && start.elapsed() < Duration::from_secs(120) {
+            // The earlier run's frames, 200 at a time, round and round.
+            for _ in 0..200 {
+                let (key, bytes) = &old[old_at % old.len()];
+                session.put(key, bytes.clone()).await.unwrap();
+                old_at += 1;
+            }
+            // This run's own first frames, played back once they are all in.
+            let now: Vec<_> = live.lock().unwrap().clone();
+            if now.len() == 300 {
+                for (key, bytes) in &now {
+                    session.put(key, bytes.clone()).await.unwrap();
+                    played += 1;
+                }
+            }
+            for seq in 1..=3 {
+                let key = format!("tether/{mission}/world/end");
+                session.put(key, forged_end(seq)).await.unwrap();
+            }
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+    });
+    let outs = Mission { world, uav, ugv }.finish(Duration::from_secs(30));
+    drop((sub, tokens));
+    rt.block_on(async { session.close().await }).unwrap();
+    assert!(played > 0, "this run's frames were played back");
+    tests::assert_all_completed(&outs);
+    let sum = summary(&outs[0]);
+    eprintln!("rejected: {}", sum["rejected"]);
+    for what in ["replay", "instance"] {
+        let n = sum["rejected"][what].as_u64().unwrap();
+        assert!(n > 0, "{what} frames counted: {}", sum["rejected"]);
+    }
+    assert!(
+        std::fs::read(&log).unwrap() == sim_log(&sc, "3"),
+        "the mission's log is unchanged by the replays, the forged ends and the mute tokens"
     );
 }

@@ -95,14 +95,17 @@ fn s(x: &str) -> String {
     x.to_string()
 }
 
-/// What an intruder managed: samples heard on the mission's keys.
+/// What an intruder heard of the mission: (telemetry samples, samples on its other keys). It
+/// puts forged frames on the keys of `forge` (suffixes under `tether/<mission>/`) meanwhile.
 async fn intrude(
     config: Option<&Path>,
     connect: &str,
     mission: &str,
-    forge: bool,
+    forge: &[&str],
     until: impl Fn() -> bool,
-) -> usize {
+) -> (usize, usize) {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicUsize, Ordering};
     let mut c = match config {
         Some(p) => zenoh::Config::from_file(p).unwrap(),
         None => {
@@ -116,45 +119,77 @@ async fn intrude(
     c.insert_json5("connect/endpoints", &format!("[{connect:?}]"))
         .unwrap();
     let session = zenoh::open(c).await.unwrap();
-    // A frame the world would accept if it arrived: a UAV command header for this mission.
-    let header = protocol::codec::Header {
-        version: protocol::codec::PROTOCOL_VERSION,
-        mission: mission.to_string(),
-        sender: protocol::Role::Uav,
-        seq: 1,
-        tick: 0,
-        sim_time: 0.0,
-        part: None,
+    // A frame the key's receivers would decode if it arrived.
+    let forged = |key: &str| {
+        let sender = match key.split('/').next() {
+            Some("uav") => protocol::Role::Uav,
+            Some("ugv") => protocol::Role::Ugv,
+            _ => protocol::Role::World,
+        };
+        let header = protocol::codec::Header {
+            version: protocol::codec::PROTOCOL_VERSION,
+            mission: mission.to_string(),
+            sender,
+            instance: 1,
+            seq: 1,
+            tick: 0,
+            sim_time: 0.0,
+            part: None,
+        };
+        protocol::codec::encode(&header, &b"forged".to_vec())
     };
-    let forged = protocol::codec::encode(&header, &b"forged".to_vec());
-    // What it hears of the mission (its own puts come back to it locally: not counted).
-    let heard = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
-    let h = heard.clone();
-    let own = forged.clone();
-    let _sub = session
+    let frames: Vec<(String, Vec<u8>)> = forge
+        .iter()
+        .map(|k| (format!("tether/{mission}/{k}"), forged(k)))
+        .collect();
+    // What it hears (its own puts come back to it locally: not counted). Under access control
+    // a subscription wider than telemetry is refused whole, so telemetry has its own.
+    let (tele, other) = (Arc::new(AtomicUsize::new(0)), Arc::new(AtomicUsize::new(0)));
+    let own: Vec<Vec<u8>> = frames.iter().map(|(_, b)| b.clone()).collect();
+    let o = other.clone();
+    let _all = session
         .declare_subscriber(format!("tether/{mission}/**"))
         .callback(move |sample| {
-            if sample.payload().to_bytes().as_ref() != own.as_slice() {
-                h.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let bytes = sample.payload().to_bytes();
+            let key = sample.key_expr().as_str();
+            if !key.contains("/telemetry/") && !own.iter().any(|b| b.as_slice() == bytes.as_ref()) {
+                o.fetch_add(1, Ordering::Relaxed);
             }
+        })
+        .await
+        .unwrap();
+    let t = tele.clone();
+    let _tele = session
+        .declare_subscriber(format!("tether/{mission}/telemetry/**"))
+        .callback(move |_| {
+            t.fetch_add(1, Ordering::Relaxed);
         })
         .await
         .unwrap();
     let start = Instant::now();
     while !until() && start.elapsed() < Duration::from_secs(120) {
-        for key in ["uav/cmd", "ugv/cmd", "uav/site", "world/obs/uav"] {
-            if forge {
-                let _ = session
-                    .put(format!("tether/{mission}/{key}"), forged.clone())
-                    .await;
-            }
+        for (key, bytes) in &frames {
+            let _ = session.put(key, bytes.clone()).await;
         }
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
-    let n = heard.load(std::sync::atomic::Ordering::Relaxed);
+    let got = (tele.load(Ordering::Relaxed), other.load(Ordering::Relaxed));
     let _ = session.close().await;
-    n
+    got
 }
+
+/// Every key a mission process decodes.
+const MISSION_KEYS: [&str; 9] = [
+    "uav/cmd",
+    "ugv/cmd",
+    "uav/site",
+    "ugv/status",
+    "uav/join",
+    "world/obs/uav",
+    "world/spec",
+    "world/end",
+    "world/taken",
+];
 
 #[test]
 fn a_mission_over_mutual_tls_completes_and_intruders_get_nothing_in() {
@@ -243,11 +278,17 @@ fn a_mission_over_mutual_tls_completes_and_intruders_get_nothing_in() {
         .enable_all()
         .build()
         .unwrap();
-    // Three intruders at once, while the mission runs: no certificate, another CA's, plain TCP
-    // (on the TLS port).
+    // Intruders at once, while the mission runs: no certificate, another CA's, plain TCP (on
+    // the TLS port); the observer's certificate, and the uav's, forging what is not theirs.
     let no_cert = tls_config("nocert", &ca, None);
-    let observer = tls_config("observer", &ca, Some(&certs[3]));
+    let observer = example_config("observer", &ca, &certs[3]);
     let other_ca = tls_config("rogue", &rogue_ca, Some(&rogue[0]));
+    let uav_thief = tls_config("uav-thief", &ca, Some(&certs[1]));
+    let not_uavs: Vec<&str> = MISSION_KEYS
+        .iter()
+        .copied()
+        .filter(|k| !k.starts_with("uav/"))
+        .collect();
     let tcp = ep(0).replace("quic/", "tcp/");
     let world_done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let heard = rt.block_on(async {
@@ -261,30 +302,36 @@ fn a_mission_over_mutual_tls_completes_and_intruders_get_nothing_in() {
         });
         let done = || world_done.load(std::sync::atomic::Ordering::Relaxed);
         let tls = ep(0);
-        // And a listener with a valid certificate: it does hear the mission, so the intruders
-        // failed for their credentials, not for a broken setup.
-        let (a, b, c, d) = tokio::join!(
-            intrude(Some(&no_cert), &tls, &mission, true, done),
-            intrude(Some(&other_ca), &tls, &mission, true, done),
-            intrude(None, &tcp, &mission, true, done),
-            intrude(Some(&observer), &tls, &mission, false, done),
+        let (a, b, c, d, e) = tokio::join!(
+            intrude(Some(&no_cert), &tls, &mission, &MISSION_KEYS, done),
+            intrude(Some(&other_ca), &tls, &mission, &MISSION_KEYS, done),
+            intrude(None, &tcp, &mission, &MISSION_KEYS, done),
+            intrude(Some(&observer), &tls, &mission, &MISSION_KEYS, done),
+            intrude(Some(&uav_thief), &tls, &mission, &not_uavs, done),
         );
-        (a, b, c, d, watcher.await.unwrap())
+        (a, b, c, d, e, watcher.await.unwrap())
     });
-    let (h1, h2, h3, h4, world) = heard;
+    let (h1, h2, h3, obs, thief, world) = heard;
     let outs = Mission { world, uav, ugv }.finish(Duration::from_secs(30));
     tests::assert_all_completed(&outs);
     let wo = &outs[0];
-    assert_eq!((h1, h2, h3), (0, 0, 0), "intruders heard nothing");
+    assert_eq!(
+        (h1, h2, h3),
+        ((0, 0), (0, 0), (0, 0)),
+        "intruders heard nothing"
+    );
+    // The observer's certificate reads telemetry and nothing else, so its setup works.
+    assert!(obs.0 > 100, "the observer hears the telemetry ({obs:?})");
+    assert_eq!(obs.1, 0, "and nothing but the telemetry");
     assert!(
-        h4 > 100,
-        "a holder of a valid certificate hears the mission ({h4} samples)"
+        thief.0 + thief.1 > 0,
+        "the uav certificate is in the mission ({thief:?})"
     );
     let sum: serde_json::Value = serde_json::from_str(stdout(wo).lines().last().unwrap()).unwrap();
     assert_eq!(
         sum["rejected"],
-        serde_json::json!({"oversized":0,"garbage":0,"version":0,"mission":0,"role":0}),
-        "nothing an intruder sent even reached a decoder"
+        serde_json::json!({"oversized":0,"garbage":0,"version":0,"mission":0,"role":0,"replay":0,"instance":0}),
+        "nothing an intruder or another role's certificate sent even reached a decoder"
     );
     let sim = dir().join("tls-sim.jsonl");
     let o = run_cli(
@@ -301,4 +348,25 @@ fn a_mission_over_mutual_tls_completes_and_intruders_get_nothing_in() {
         std::fs::read(&log).unwrap() == std::fs::read(&sim).unwrap(),
         "the TLS mission's log equals tether sim's"
     );
+}
+
+/// The access control of the three example configurations is one block, the same in each.
+#[test]
+fn the_example_configurations_share_one_access_control() {
+    let block = |role: &str| {
+        let text = std::fs::read_to_string(
+            tests::workspace_root().join(format!("examples/tls/{role}.json5")),
+        )
+        .unwrap();
+        let at = text
+            .find("  // Roles bound to certificates")
+            .expect("the block");
+        text[at..].to_string()
+    };
+    assert_eq!(block("world"), block("uav"));
+    assert_eq!(block("world"), block("ugv"));
+    for role in ["world", "uav", "ugv", "observer"] {
+        let p = tests::workspace_root().join(format!("examples/tls/{role}.json5"));
+        zenoh::Config::from_file(&p).unwrap_or_else(|e| panic!("{role}.json5: {e}"));
+    }
 }

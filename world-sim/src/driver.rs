@@ -78,6 +78,7 @@ impl WorldDriver {
             version: protocol::VERSION.to_string(),
             mode,
             faults: world.faults().clone(),
+            agents: Default::default(),
         };
         Self {
             links: WorldLinks::new(world.faults(), scenario.sim.dt),

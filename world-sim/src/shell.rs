@@ -11,17 +11,16 @@ use crate::sink::{EventSink, JsonlSink, NullSink};
 use crate::stats::{RejectedBy, Summary, SummaryLine};
 use clap::Args;
 use protocol::MissionStatus;
-use protocol::bus::{Bus, BusError, JSON, ObserverPub, Pub};
+use protocol::bus::{Bus, BusError, Inlet, JSON, ObserverPub, Pub};
 use protocol::cli::NetArgs;
-use protocol::codec::{Header, RejectCounts};
+use protocol::codec::RejectCounts;
 use protocol::exit;
-use protocol::peers::PeerChange;
-use protocol::shell::{PeerWatch, wait_for_peers, wait_matched};
-use protocol::wire::{Ack, End, FromUav, FromUgv, Mode, Refusal};
+use protocol::peers::{Claim, PeerChange};
+use protocol::shell::{PeerWatch, wait_matched};
+use protocol::wire::{Ack, Agents, End, FromUav, FromUgv, Join, Mode, Refusal, Taken};
 use protocol::{Event, LogLine, Role};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use tokio::sync::mpsc::UnboundedReceiver;
 
 /// What the world prints on stderr when a real-time mission's clock starts.
 pub const MISSION_STARTED: &str = "world-sim: mission clock started";
@@ -121,14 +120,17 @@ fn infra(msg: impl std::fmt::Display) -> u8 {
 
 /// The world process's subscriptions and publishers.
 struct WorldIo {
-    uav_cmds: UnboundedReceiver<(Header, FromUav)>,
-    ugv_cmds: UnboundedReceiver<(Header, FromUgv)>,
-    uav_acks: UnboundedReceiver<(Header, Ack)>,
-    ugv_acks: UnboundedReceiver<(Header, Ack)>,
-    uav_refusals: UnboundedReceiver<(Header, Refusal)>,
-    ugv_refusals: UnboundedReceiver<(Header, Refusal)>,
+    uav_joins: Inlet<Join>,
+    ugv_joins: Inlet<Join>,
+    uav_cmds: Inlet<FromUav>,
+    ugv_cmds: Inlet<FromUgv>,
+    uav_acks: Inlet<Ack>,
+    ugv_acks: Inlet<Ack>,
+    uav_refusals: Inlet<Refusal>,
+    ugv_refusals: Inlet<Refusal>,
     peers: PeerWatch,
     spec: Pub,
+    taken: Pub,
     to_uav: Pub,
     to_ugv: Pub,
     end: Pub,
@@ -138,6 +140,8 @@ impl WorldIo {
     async fn open(bus: &Bus) -> Result<(Self, ObserverPub), BusError> {
         let k = &bus.keys;
         let io = Self {
+            uav_joins: bus.subscribe(k.join(Role::Uav), Role::Uav).await?,
+            ugv_joins: bus.subscribe(k.join(Role::Ugv), Role::Ugv).await?,
             uav_cmds: bus.subscribe(k.uav_command(), Role::Uav).await?,
             ugv_cmds: bus.subscribe(k.ugv_command(), Role::Ugv).await?,
             uav_acks: bus.subscribe(k.ack(Role::Uav), Role::Uav).await?,
@@ -146,6 +150,7 @@ impl WorldIo {
             ugv_refusals: bus.subscribe(k.refusal(Role::Ugv), Role::Ugv).await?,
             peers: protocol::shell::peers(bus).await?,
             spec: bus.publisher(k.spec()).await?,
+            taken: bus.publisher(k.taken()).await?,
             to_uav: bus.publisher(k.uav_observation()).await?,
             to_ugv: bus.publisher(k.ugv_observation()).await?,
             end: bus.publisher(k.end()).await?,
@@ -155,15 +160,51 @@ impl WorldIo {
         Ok((io, telemetry))
     }
 
-    /// Waits for both agents and for every publisher to be matched.
+    /// Binds both agent roles to the processes that ask for them (a token alone holds none),
+    /// then waits for every publisher to be matched.
     async fn join(&mut self, bus: &Bus, timeout: Duration) -> Result<(), u8> {
-        let need = [Role::Uav, Role::Ugv];
-        if let Err(e) = wait_for_peers(&mut self.peers, &need, timeout, bus).await {
-            protocol::say!("world-sim: {e}");
-            return Err(e.exit_code());
+        let deadline = tokio::time::Instant::now() + timeout;
+        while !(self.peers.has(Role::Uav) && self.peers.has(Role::Ugv)) {
+            tokio::select! {
+                Some((h, _)) = self.uav_joins.recv_any() => { self.claim(Role::Uav, h.instance).await?; }
+                Some((h, _)) = self.ugv_joins.recv_any() => { self.claim(Role::Ugv, h.instance).await?; }
+                Some(_) = self.peers.next() => {}
+                _ = tokio::time::sleep_until(deadline) => {
+                    let missing: Vec<Role> = [Role::Uav, Role::Ugv]
+                        .into_iter()
+                        .filter(|&r| !self.peers.has(r))
+                        .collect();
+                    let names = protocol::shell::process_names(&missing);
+                    let e = protocol::shell::join_timeout(bus, timeout, &names, missing.len() > 1);
+                    protocol::say!("world-sim: {e}");
+                    return Err(e.exit_code());
+                }
+            }
         }
         let pubs = [&self.spec, &self.to_uav, &self.to_ugv, &self.end];
         wait_matched(&pubs, timeout).await.map_err(infra)
+    }
+
+    /// A process asked for `role`: whether it now holds it. One that asks for a role another
+    /// live process holds is told so, and refuses to start.
+    async fn claim(&mut self, role: Role, instance: u64) -> Result<bool, u8> {
+        match self.peers.claim(role, instance) {
+            Claim::Joined => Ok(true),
+            Claim::Taken => {
+                let taken = Taken { role, instance };
+                self.taken.send(0, 0.0, &taken).await.map_err(infra)?;
+                Ok(false)
+            }
+            Claim::Again | Claim::Pending => Ok(false),
+        }
+    }
+
+    /// The processes holding the agent roles, as the spec names them.
+    fn agents(&self) -> Agents {
+        Agents {
+            uav: self.peers.bound(Role::Uav).unwrap_or(0),
+            ugv: self.peers.bound(Role::Ugv).unwrap_or(0),
+        }
     }
 
     /// Sends or says what the driver handed out, stamped with its clock.
@@ -171,7 +212,10 @@ impl WorldIo {
         let (n, t) = (driver.clock().tick, driver.clock().now());
         while let Some(out) = driver.poll_out() {
             let sent = match out {
-                WorldOut::Spec(m) => self.spec.send(n, t, &*m).await,
+                WorldOut::Spec(mut m) => {
+                    m.agents = self.agents();
+                    self.spec.send(n, t, &*m).await
+                }
                 WorldOut::ToUav(m) => self.to_uav.send(n, t, &m).await,
                 WorldOut::ToUgv(m) => self.to_ugv.send(n, t, &m).await,
                 WorldOut::Say(line) => {
@@ -195,16 +239,27 @@ impl WorldIo {
         // Without a deadline the sleep branch is disabled; `until` is only its placeholder.
         let until = deadline.unwrap_or_else(Instant::now);
         while !driver.ready() {
+            let (uav, ugv) = (self.peers.bound(Role::Uav), self.peers.bound(Role::Ugv));
             tokio::select! {
-                Some((h, m)) = self.uav_cmds.recv() => driver.command_from_uav(h.tick, m),
-                Some((h, m)) = self.ugv_cmds.recv() => driver.command_from_ugv(h.tick, m),
-                Some((_, m)) = self.uav_refusals.recv() => driver.refused(Role::Uav, &m.reason, sink),
-                Some((_, m)) = self.ugv_refusals.recv() => driver.refused(Role::Ugv, &m.reason, sink),
-                Some(c) = self.peers.next() => match c {
-                    PeerChange::Lost(r) => driver.process_lost(r, sink),
-                    PeerChange::Joined(r) => driver.process_joined(r),
-                    PeerChange::Duplicate(_) => {}
-                },
+                Some((h, m)) = self.uav_cmds.recv(uav) => driver.command_from_uav(h.tick, m),
+                Some((h, m)) = self.ugv_cmds.recv(ugv) => driver.command_from_ugv(h.tick, m),
+                Some((_, m)) = self.uav_refusals.recv(uav) => driver.refused(Role::Uav, &m.reason, sink),
+                Some((_, m)) = self.ugv_refusals.recv(ugv) => driver.refused(Role::Ugv, &m.reason, sink),
+                Some((h, _)) = self.uav_joins.recv_any() => {
+                    if self.claim(Role::Uav, h.instance).await? {
+                        driver.process_joined(Role::Uav);
+                    }
+                }
+                Some((h, _)) = self.ugv_joins.recv_any() => {
+                    if self.claim(Role::Ugv, h.instance).await? {
+                        driver.process_joined(Role::Ugv);
+                    }
+                }
+                Some(c) = self.peers.next() => {
+                    if let PeerChange::Lost(r) = c {
+                        driver.process_lost(r, sink);
+                    }
+                }
                 _ = tokio::time::sleep_until(until.into()), if deadline.is_some() => break,
                 else => return Err(infra("the bus closed before the tick's commands arrived")),
             }
@@ -224,11 +279,12 @@ impl WorldIo {
         let (n, t) = (driver.clock().tick, driver.clock().now());
         let _ = self.end.send(n, t, &end).await;
         let deadline = tokio::time::Instant::now() + Duration::from_secs(2);
+        let (uav, ugv) = (self.peers.bound(Role::Uav), self.peers.bound(Role::Ugv));
         let (mut a, mut b) = (None, None);
         while a.is_none() || b.is_none() {
             tokio::select! {
-                Some((_, m)) = self.uav_acks.recv(), if a.is_none() => a = Some(m.rejected),
-                Some((_, m)) = self.ugv_acks.recv(), if b.is_none() => b = Some(m.rejected),
+                Some((_, m)) = self.uav_acks.recv(uav), if a.is_none() => a = Some(m.rejected),
+                Some((_, m)) = self.ugv_acks.recv(ugv), if b.is_none() => b = Some(m.rejected),
                 _ = tokio::time::sleep_until(deadline) => break,
             }
         }
