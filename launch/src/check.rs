@@ -219,6 +219,10 @@ struct Walk {
     unserviceable: Vec<bool>,
     landed_at: Option<f64>,
     refuelled: bool,
+    /// A landing (UAV state turned `landed`) not yet followed by its `refuel_start`.
+    touchdown: Option<f64>,
+    /// A `failsafe` was logged: the world landed the UAV where it was.
+    failsafe: bool,
     ended: bool,
 }
 
@@ -304,6 +308,8 @@ impl Walk {
             unserviceable: vec![false; n],
             landed_at: Some(0.0),
             refuelled: true,
+            touchdown: None,
+            failsafe: false,
             ended: false,
         }
     }
@@ -360,6 +366,7 @@ impl Walk {
             Event::RefuelDone => self.refuel_done(t, r),
             // Its kind and link are typed: an unknown one does not parse.
             Event::Fault { .. } => {}
+            Event::Failsafe { .. } => self.failsafe = true,
             Event::MissionEnd { .. } => self.ended = true,
         }
     }
@@ -369,6 +376,7 @@ impl Walk {
         let t = now.t;
         if let Some(prev) = self.uav {
             self.uav_tick(prev, now, r);
+            self.touchdown_state(prev, now, r);
         }
         if now.fuel < -TOL || (now.mode != UavMode::Landed && now.fuel <= 0.0) {
             r.flag(
@@ -385,6 +393,20 @@ impl Walk {
         }
         self.prev_uav = self.uav;
         self.uav = Some(now);
+    }
+
+    /// A landing is on the UGV (its `refuel_start` follows at the same time), home at the end,
+    /// or the failsafe's; a landing found unmatched at a later line is none of these.
+    fn touchdown_state(&mut self, prev: UavState, now: UavState, r: &mut Report) {
+        if let Some(at) = self.touchdown.take() {
+            r.flag(
+                Rule::Refuel,
+                format!("t={at}: the UAV landed without a refuel_start (away from the UGV)"),
+            );
+        }
+        if prev.mode != UavMode::Landed && now.mode == UavMode::Landed {
+            self.touchdown = Some(now.t);
+        }
     }
 
     /// The rules between two consecutive UAV state lines.
@@ -610,6 +632,7 @@ impl Walk {
         }
         self.landed_at = Some(t);
         self.refuelled = false;
+        self.touchdown = None;
     }
 
     fn refuel_done(&mut self, t: f64, r: &mut Report) {
@@ -684,6 +707,15 @@ impl Walk {
             }
             if u.mode != UavMode::Landed {
                 unfinished.push((Rule::Home, "the UAV is not landed at the end".into()));
+            }
+        }
+        // The last landing: home (the mission ends there), or the failsafe's (it ends failed).
+        if let Some(at) = self.touchdown {
+            let home = r.status != Some(MissionStatus::Failed);
+            if !(home || self.failsafe) {
+                r.flag(Rule::Refuel, format!(
+                    "t={at}: the UAV landed without a refuel_start (away from the UGV), and no failsafe ended the mission"
+                ));
             }
         }
         let expected = if !unfinished.is_empty() {

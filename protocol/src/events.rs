@@ -168,6 +168,12 @@ pub enum Event {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         delay: Option<f64>,
     },
+    /// Real time: the world landed the UAV where it was because the process holding `role` fell
+    /// silent, or the UAV would have run dry waiting for its command; the mission ends failed.
+    Failsafe {
+        role: crate::Role,
+        reason: String,
+    },
     MissionEnd {
         status: MissionStatus,
         reason: String,
@@ -208,6 +214,7 @@ impl Event {
             Event::RefuelStart { .. } => "refuel_start",
             Event::RefuelDone => "refuel_done",
             Event::Fault { .. } => "fault",
+            Event::Failsafe { .. } => "failsafe",
             Event::MissionEnd { .. } => "mission_end",
         }
     }

@@ -551,3 +551,104 @@ fn a_mismatched_start_fails_the_mission_at_once_naming_the_setting() {
     let said = stderr(&uav) + &stderr(&ugv);
     assert!(said.contains("mode differs"), "{said}");
 }
+
+/// Four targets, refuelling at once: the UAV is in the air but for one tick per rendezvous.
+fn airborne() -> PathBuf {
+    scenario("airborne", |t| {
+        three_targets(&t)
+            .replace("[40.0, 12.0]]", "[40.0, 12.0], [30.0, 35.0]]")
+            .replace("refuel_time = 10.0", "refuel_time = 0.0")
+    })
+}
+
+/// A real-time mission of `airborne()` at five times real time, with one process (`stopped`:
+/// 0 world, 1 uav, 2 ugv) frozen by SIGSTOP from 2.5 s to 5.5 s of wall time.
+fn frozen(name: &str, stopped: usize) -> ([std::process::Output; 3], PathBuf) {
+    let log = out_dir!("processes").join(format!("{name}.jsonl"));
+    let hosts = [Host::local(), Host::local(), Host::local()];
+    let sc = airborne();
+    let m = start_mission(
+        bin!(),
+        sc.to_str().unwrap(),
+        &[
+            "--rtf".into(),
+            "5".into(),
+            "--events".into(),
+            log.to_str().unwrap().into(),
+        ],
+        &[
+            "--mission".into(),
+            format!("{name}-{}", std::process::id()),
+            "--mode".into(),
+            "realtime".into(),
+        ],
+        [&hosts[0], &hosts[1], &hosts[2]],
+    );
+    let pid = [m.world.id(), m.uav.id(), m.ugv.id()][stopped].to_string();
+    let signal = |sig: &str| {
+        let ok = Command::new("kill").args([sig, &pid]).status().unwrap();
+        assert!(ok.success(), "kill {sig} {pid}");
+    };
+    std::thread::sleep(Duration::from_millis(2500));
+    signal("-STOP");
+    std::thread::sleep(Duration::from_secs(3));
+    signal("-CONT");
+    (m.finish(Duration::from_secs(120)), log)
+}
+
+/// Item 7 of the hardening issue: a uav-agent frozen in the air is silent; the world lands the
+/// UAV where it is, logs `failsafe` and ends the mission failed naming it. Nobody runs dry.
+#[test]
+fn a_frozen_uav_agent_is_met_by_the_failsafe_not_by_an_empty_tank() {
+    let _serial = serial();
+    let ([wo, _, _], log) = frozen("frozen-uav", 1);
+    assert_eq!(wo.status.code(), Some(1), "{}", stderr(&wo));
+    let s = summary(&wo);
+    assert_eq!(s["status"], "failed");
+    assert_eq!(s["fuel_depletions"], 0);
+    let reason = s["reason"].as_str().unwrap();
+    assert!(
+        reason.starts_with("failsafe: the uav-agent was silent for"),
+        "{reason}"
+    );
+    let text = std::fs::read_to_string(&log).unwrap();
+    let lines: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let n = lines.len();
+    assert_eq!(lines[n - 2]["kind"], "failsafe", "{}", lines[n - 2]);
+    assert_eq!(lines[n - 2]["role"], "uav");
+    assert_eq!(lines[n - 1]["reason"], reason);
+    let c = tether!(&["check", log.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
+    // The same log with the failsafe line taken out lands the UAV away from the UGV for no
+    // reason: check refuses it.
+    let cut: String = text
+        .lines()
+        .filter(|l| !l.contains(r#""kind":"failsafe""#))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let bad = out_dir!("processes").join("frozen-uav-cut.jsonl");
+    std::fs::write(&bad, cut).unwrap();
+    let c = tether!(&["check", bad.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(1), "{}", stdout(&c));
+    assert!(
+        stdout(&c).contains("landed without a refuel_start"),
+        "{}",
+        stdout(&c)
+    );
+}
+
+/// A world frozen for 3 s picks its clock up where it stopped instead of bursting through the
+/// missed ticks, and the mission completes.
+#[test]
+fn a_frozen_world_reanchors_its_clock_and_the_mission_completes() {
+    let _serial = serial();
+    let (outs, log) = frozen("frozen-world", 0);
+    tests::assert_all_completed(&outs);
+    let err = stderr(&outs[0]);
+    assert!(err.contains("world-sim: stalled for"), "{err}");
+    let c = tether!(&["check", log.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
+}

@@ -61,8 +61,25 @@ pub struct WorldDriver {
     /// join before the mission ends.
     ugv_lost_at: u64,
     rejoin_ticks: Option<u64>,
+    /// Real time only: when an agent counts as silent (see [`WorldDriver::set_silence_floor`]),
+    /// and the ticks each agent has let pass without the command it owed, while the UAV flies.
+    silence: Option<Silence>,
+    missed: [u64; 2],
+    /// Whether this tick's observation reached each agent (so a command is owed).
+    owed: [bool; 2],
     out: VecDeque<WorldOut>,
     done: bool,
+}
+
+/// Ticks without a command after which an agent counts as silent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Silence {
+    /// The radio's declared bound plus two ticks: a command this late is not a network's doing.
+    grace: u64,
+    /// The shell's wall-clock floor, in ticks.
+    floor: u64,
+    /// The longer of the two.
+    limit: u64,
 }
 
 impl WorldDriver {
@@ -98,6 +115,9 @@ impl WorldDriver {
             ugv_alive: true,
             ugv_lost_at: 0,
             rejoin_ticks: None,
+            silence: None,
+            missed: [0; 2],
+            owed: [false; 2],
             out: VecDeque::new(),
             done: false,
         }
@@ -125,6 +145,22 @@ impl WorldDriver {
         self.rejoin_ticks = Some(planner_core::ticks_covering(seconds, self.world.clock().dt));
     }
 
+    /// Real time: an agent that owes commands for the radio's bound plus two ticks, and for at
+    /// least `floor` s of sim time, while the UAV flies, is silent (a frozen or stuck process:
+    /// a lost one is a loss): the UAV is landed where it is and the mission ends failed, naming
+    /// it. The UAV is landed at once, however short the silence, when the tick about to be
+    /// flown on a command that has not arrived would leave its tank empty.
+    pub fn set_silence_floor(&mut self, floor: f64) {
+        let dt = self.world.clock().dt;
+        let grace = planner_core::ticks_covering(self.spec.spec.comms.max_delay, dt) + 2;
+        let floor = planner_core::ticks_covering(floor, dt);
+        self.silence = Some(Silence {
+            grace,
+            floor,
+            limit: grace.max(floor),
+        });
+    }
+
     /// The next tick is due: hands out both observations and notes which commands to wait for.
     pub fn tick_due(&mut self, sink: &mut dyn EventSink) {
         let n = self.world.clock().tick;
@@ -148,6 +184,7 @@ impl WorldDriver {
             peer_expected: self.uav_sent,
         }));
         let stepping = self.links.send_observations(n);
+        self.owed = [stepping.uav, stepping.ugv && self.ugv_alive];
         self.uav_cmd.events.clear();
         self.got_uav = !stepping.uav;
         self.got_ugv = !stepping.ugv || !self.ugv_alive;
@@ -172,6 +209,7 @@ impl WorldDriver {
                 self.uav_cmd.events.extend(m.command.events);
                 self.links.radio_sent(sent, self.uav_sent, self.ugv_sent);
                 self.got_uav |= tick == n;
+                self.missed[0] = 0;
             }
         }
     }
@@ -194,6 +232,7 @@ impl WorldDriver {
                 self.links.ugv_command(sent, m.command);
                 self.links.radio_sent(sent, self.uav_sent, self.ugv_sent);
                 self.got_ugv |= tick == n;
+                self.missed[1] = 0;
             }
         }
     }
@@ -211,6 +250,7 @@ impl WorldDriver {
             self.ugv_sent = 0;
             self.links.ugv_restarted();
             self.ugv_alive = true;
+            self.missed[1] = 0;
         }
     }
 
@@ -291,9 +331,60 @@ impl WorldDriver {
             self.ugv_cmd = STILL;
         }
         self.uav_cmd.tick = n;
+        if self.failsafe(sink) {
+            return true;
+        }
         let faults = self.links.take_faults();
         self.done = self.world.step(&self.uav_cmd, &self.ugv_cmd, faults, sink);
         self.done
+    }
+
+    /// Real time: lands the UAV and ends the mission if an agent is silent, or if this tick
+    /// would leave the UAV's tank empty while its own command for it is missing.
+    fn failsafe(&mut self, sink: &mut dyn EventSink) -> bool {
+        let Some(silence) = self.silence else {
+            return false;
+        };
+        if !self.world.uav_airborne() {
+            self.missed = [0; 2];
+            return false;
+        }
+        let dt = self.world.clock().dt;
+        for (i, got) in [self.got_uav, self.got_ugv].into_iter().enumerate() {
+            if self.owed[i] && !got {
+                self.missed[i] += 1;
+            }
+        }
+        let roles = [Role::Uav, Role::Ugv];
+        let reason = if !self.got_uav && self.world.uav_would_run_dry() {
+            Some((
+                Role::Uav,
+                format!(
+                    "the uav-agent's command for this tick had not arrived ({} ticks without one) and one more tick in the air would have left the UAV's tank empty",
+                    self.missed[0]
+                ),
+            ))
+        } else {
+            (0..2)
+                .find(|&i| self.missed[i] >= silence.limit)
+                .map(|i| {
+                    (roles[i], format!(
+                        "the {} was silent for {} ticks ({:.2} s sim) while the UAV flew; silent means the longer of comms.max_delay plus two ticks ({}) and the world's wall-clock floor ({})",
+                        roles[i].process_name(),
+                        self.missed[i],
+                        self.missed[i] as f64 * dt,
+                        silence.grace,
+                        silence.floor
+                    ))
+                })
+        };
+        let Some((role, reason)) = reason else {
+            return false;
+        };
+        self.say(format!("world-sim: {reason}: landing the UAV where it is"));
+        self.world.failsafe(role, &reason, sink);
+        self.done = true;
+        true
     }
 
     /// The next thing to send or say.
@@ -308,5 +399,110 @@ impl WorldDriver {
 
     fn say(&mut self, line: String) {
         self.out.push_back(WorldOut::Say(line));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sink::VecSink;
+    use nalgebra::Point2;
+    use protocol::messages::UavCommand;
+    use protocol::{Event, MissionStatus};
+
+    fn realtime() -> (WorldDriver, VecSink) {
+        let s = Scenario::from_toml_str(crate::scenario::tests::EXAMPLE, "s.toml").unwrap();
+        let mut d = WorldDriver::new(&s, Mode::Realtime);
+        let mut sink = VecSink(Vec::new());
+        d.set_silence_floor(1.0);
+        d.start(&mut sink);
+        (d, sink)
+    }
+
+    fn fly(d: &mut WorldDriver, to: Point2<f64>) {
+        let n = d.clock().tick;
+        let command = UavCommand {
+            tick: n,
+            action: UavAction::Fly { to },
+            events: Vec::new(),
+        };
+        d.command_from_uav(n, FromUav { command, sent: 0 });
+    }
+
+    fn ugv_still(d: &mut WorldDriver) {
+        let n = d.clock().tick;
+        let command = UgvCommand { tick: n, ..STILL };
+        d.command_from_ugv(n, FromUgv { command, sent: 0 });
+    }
+
+    /// Ticks until the mission ends (at most `most`), the UAV's agent answering the first
+    /// `answered` of them with `Fly` far away, the UGV's every one.
+    fn run(d: &mut WorldDriver, sink: &mut VecSink, answered: u64, most: u64) -> u64 {
+        for n in 0..most {
+            d.tick_due(sink);
+            if n < answered {
+                fly(d, Point2::new(1000.0, 25.0));
+            }
+            ugv_still(d);
+            if d.step(sink) {
+                return n;
+            }
+        }
+        most
+    }
+
+    #[test]
+    fn a_silent_uav_agent_lands_the_uav_after_the_floor() {
+        let (mut d, mut sink) = realtime();
+        // The floor (1 s sim here) is 20 ticks, longer than the radio's bound plus two (2).
+        let end = run(&mut d, &mut sink, 10, 1000);
+        assert_eq!(end, 10 + 20 - 1, "the 20th tick without a command");
+        let n = sink.0.len();
+        assert!(matches!(
+            &sink.0[n - 2].1,
+            Event::Failsafe {
+                role: Role::Uav,
+                ..
+            }
+        ));
+        assert!(matches!(
+            &sink.0[n - 1].1,
+            Event::MissionEnd {
+                status: MissionStatus::Failed,
+                ..
+            }
+        ));
+        assert!(matches!(
+            sink.0[n - 4].1,
+            Event::Uav {
+                mode: protocol::UavMode::Landed,
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn the_uav_never_runs_dry_waiting_for_a_late_command() {
+        let (mut d, mut sink) = realtime();
+        // Its agent answers every tick but the ones when the tank is nearly empty: 50 fuel
+        // units at 2 per s is 500 ticks of flight.
+        d.set_silence_floor(1e6);
+        let end = run(&mut d, &mut sink, 495, 10_000);
+        assert!(end < 500, "landed before the tank ran dry (tick {end})");
+        let Some((_, Event::MissionEnd { reason, .. })) = sink.0.last() else {
+            panic!("the mission ended");
+        };
+        assert!(reason.contains("left the UAV's tank empty"), "{reason}");
+        assert!(!sink.0.iter().any(|(_, e)| matches!(
+            e,
+            Event::MissionEnd { reason, .. } if reason.contains("fuel depletion")
+        )));
+    }
+
+    #[test]
+    fn lockstep_has_no_failsafe() {
+        let s = Scenario::from_toml_str(crate::scenario::tests::EXAMPLE, "s.toml").unwrap();
+        let d = WorldDriver::new(&s, Mode::Lockstep);
+        assert!(d.silence.is_none());
     }
 }

@@ -292,6 +292,16 @@ impl WorldIo {
     }
 }
 
+/// Real time: an agent owing commands this long on the wall clock (and for the radio's bound
+/// plus two ticks) is silent, not late: well over a loaded machine's hiccups, and over the
+/// 400 ms after which a dead process's vanished token is a loss.
+pub const SILENCE_FLOOR: Duration = Duration::from_secs(1);
+
+/// Real time: a tick due this long ago on the wall clock means the world itself was stalled
+/// (stopped, or starved of the CPU); it goes on from where it is instead of bursting through
+/// the missed ticks.
+pub const STALL: Duration = Duration::from_millis(250);
+
 /// Real time: the wall-clock instant each tick is due, from the moment the mission started.
 struct Pacer {
     started: Instant,
@@ -300,6 +310,19 @@ struct Pacer {
 }
 
 impl Pacer {
+    /// Waits until sim time `t` (s) is due. If it was due over [`STALL`] ago the clock is
+    /// re-anchored so that it is due now, and the stall is returned (for the operator).
+    async fn wait(&mut self, t: f64) -> Option<Duration> {
+        let due = self.due(t)?;
+        let late = Instant::now().saturating_duration_since(due);
+        if late >= STALL {
+            self.started += late;
+            return Some(late);
+        }
+        tokio::time::sleep_until(due.into()).await;
+        None
+    }
+
     /// When sim time `t` (s) is due on the wall clock; `None` in lockstep (nothing is paced).
     fn due(&self, t: f64) -> Option<Instant> {
         self.realtime
@@ -347,12 +370,15 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     let mut driver = WorldDriver::new(scenario, args.net.mode);
     // Real time: a lost UGV agent has the join timeout, in sim seconds at this rtf, to return.
     driver.set_rejoin_timeout(args.join_timeout * args.rtf);
+    if args.net.mode == Mode::Realtime {
+        driver.set_silence_floor(SILENCE_FLOOR.as_secs_f64() * args.rtf);
+    }
     driver.start(&mut tee);
     if let Err(code) = io.flush(&mut driver).await {
         return code;
     }
     let realtime = args.net.mode == Mode::Realtime;
-    let pace = Pacer {
+    let mut pace = Pacer {
         started: Instant::now(),
         rtf: args.rtf,
         realtime,
@@ -361,6 +387,8 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         // `tether run` times scripted process faults (--kill, --restart) from this line.
         protocol::say!("{MISSION_STARTED} (rtf {})", args.rtf);
     }
+    // The wall clock since the start, stalls included (the pacer's own anchor moves past them).
+    let began = pace.started;
     let mut last_progress = Instant::now();
     let mut stopped = None;
     while !driver.done() {
@@ -371,8 +399,13 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
             break;
         }
         let clock = driver.clock();
-        if let Some(due) = pace.due(clock.now()) {
-            tokio::time::sleep_until(due.into()).await;
+        if let Some(stalled) = pace.wait(clock.now()).await {
+            protocol::say!(
+                "world-sim: stalled for {:.2} s wall before t = {:.2} s sim (tick {}); the clock goes on from here",
+                stalled.as_secs_f64(),
+                clock.now(),
+                clock.tick
+            );
         }
         driver.tick_due(&mut tee);
         let next = pace.due(clock.at(clock.tick + 1));
@@ -387,7 +420,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         if last_progress.elapsed() >= Duration::from_secs(2) {
             last_progress = Instant::now();
             let c = driver.clock();
-            let wall = pace.started.elapsed().as_secs_f64();
+            let wall = began.elapsed().as_secs_f64();
             protocol::say!(
                 "world-sim: t = {:.1} s sim, tick {}, {wall:.1} s wall",
                 c.now(),
@@ -395,7 +428,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
             );
         }
     }
-    let wall = pace.started.elapsed().as_secs_f64();
+    let wall = began.elapsed().as_secs_f64();
     let summary = driver.summary();
     let code = match stopped {
         Some(cause) => cause.exit_code(),

@@ -136,6 +136,38 @@ impl World {
         }
     }
 
+    /// Real time's last resort: lands the UAV where it is (no fuel is burnt from here on), logs
+    /// `failsafe` for `role` and ends the mission as failed with `reason`.
+    pub fn failsafe(&mut self, role: protocol::Role, reason: &str, sink: &mut dyn EventSink) {
+        if self.end.is_some() {
+            return;
+        }
+        let t = self.clock.now();
+        self.uav.landed = true;
+        if sink.wants_states() {
+            self.emit_states(t, UavMode::Landed, sink);
+        }
+        let reason = format!("failsafe: {reason}");
+        sink.emit(
+            t,
+            Event::Failsafe {
+                role,
+                reason: reason.clone(),
+            },
+        );
+        self.finish(t, judge::lost(&reason), sink);
+    }
+
+    /// Whether the UAV is in the air.
+    pub fn uav_airborne(&self) -> bool {
+        !self.uav.landed
+    }
+
+    /// Whether one more tick in the air would leave the UAV's tank empty.
+    pub fn uav_would_run_dry(&self) -> bool {
+        !self.uav.landed && self.uav.fuel - self.params.uav.burn_rate() * self.clock.dt <= 0.0
+    }
+
     /// What the agents may know: the public specification.
     pub fn spec(&self) -> MissionSpec {
         self.params.clone()
