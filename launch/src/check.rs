@@ -21,18 +21,24 @@ pub fn run(args: &CheckArgs, out: &mut dyn std::io::Write) -> Result<u8, CliErro
     let text = read_input(&args.events, "event log")?;
     let lines =
         parse_log(&text).map_err(|e| CliError::Input(format!("{}: {e}", args.events.display())))?;
-    let report = check_log(&lines);
+    let report = check_log_with(&lines, args.strict);
     report.write(out)?;
     Ok(if report.ok() { EXIT_OK } else { EXIT_FAILURE })
 }
 
-/// Checks a log held in memory as the world emitted it (`VecSink`).
+/// Checks a log held in memory as the world emitted it (`VecSink`), strictly: it comes from
+/// tether's own engine.
 pub fn check_events(events: Vec<(f64, Event)>) -> Report {
     let lines: Vec<LogLine> = events
         .into_iter()
         .map(|(t, event)| LogLine { t, event })
         .collect();
-    check_log(&lines)
+    check_log_with(&lines, true)
+}
+
+/// Checks a log of tether's own engine, with the exact per-tick rules (`--strict`).
+pub fn check_log(lines: &[LogLine]) -> Report {
+    check_log_with(lines, true)
 }
 
 /// The rules of docs/events.md, by the name a violation is reported under.
@@ -214,6 +220,16 @@ struct Walk {
     /// Per target: ticks processed in the current attempt, and in all attempts.
     attempt_ticks: Vec<u64>,
     total_ticks: Vec<u64>,
+    /// Per target: seconds processed in earlier attempts; when the current one began.
+    earlier_time: Vec<f64>,
+    started_at: Option<f64>,
+    /// Processing events since the last UAV state line (the mode may have changed between).
+    changed: bool,
+    /// The last `refuel_done` and `refuel_start` (s).
+    refuel_done_at: Option<f64>,
+    refuel_start_at: Option<f64>,
+    /// The exact per-tick rules too (`--strict`).
+    strict: bool,
     processing: Option<usize>,
     done: Vec<bool>,
     unserviceable: Vec<bool>,
@@ -226,8 +242,9 @@ struct Walk {
     ended: bool,
 }
 
-/// Checks every rule of docs/events.md on a parsed log.
-pub fn check_log(lines: &[LogLine]) -> Report {
+/// Checks every rule of docs/events.md on a parsed log; `strict` adds the engine's own tick
+/// model to the physics.
+pub fn check_log_with(lines: &[LogLine], strict: bool) -> Report {
     let mut r = Report {
         events: lines.len(),
         ..Report::default()
@@ -261,7 +278,7 @@ pub fn check_log(lines: &[LogLine]) -> Report {
         );
         return r;
     }
-    let mut w = Walk::new(spec);
+    let mut w = Walk::new(spec, strict);
     let mut tick_t: Option<f64> = None;
     for line in &lines[1..] {
         if w.ended {
@@ -290,9 +307,15 @@ pub fn check_log(lines: &[LogLine]) -> Report {
 
 impl Walk {
     /// At the start: the UAV landed at the depot with a full tank.
-    fn new(spec: Spec) -> Self {
+    fn new(spec: Spec, strict: bool) -> Self {
         let n = spec.targets.len();
         Walk {
+            earlier_time: vec![0.0; n],
+            started_at: None,
+            changed: false,
+            refuel_done_at: None,
+            refuel_start_at: None,
+            strict,
             spec,
             uav: None,
             ugv: None,
@@ -314,9 +337,21 @@ impl Walk {
         }
     }
 
-    fn at_target(&self, t: usize) -> bool {
+    /// Whether the UAV is on target `tg` at time `t`: at its last state line, or (not strict)
+    /// within a flight of the time since.
+    fn at_target(&self, tg: usize, t: f64) -> bool {
         self.uav
-            .is_some_and(|u| (u.p - self.spec.targets[t]).norm() <= TOL)
+            .is_some_and(|u| (u.p - self.spec.targets[tg]).norm() <= TOL + self.reach(u, t))
+    }
+
+    /// Metres the UAV may have flown since its state line `u` by `t` (0 when strict: events
+    /// come at a tick's state).
+    fn reach(&self, u: UavState, t: f64) -> f64 {
+        if self.strict {
+            0.0
+        } else {
+            (t - u.t).max(0.0) * self.spec.uav_speed
+        }
     }
 
     fn event(&mut self, line: &LogLine, costs: &[f64], r: &mut Report) {
@@ -395,16 +430,21 @@ impl Walk {
         self.uav = Some(now);
     }
 
-    /// A landing is on the UGV (its `refuel_start` follows at the same time), home at the end,
-    /// or the failsafe's; a landing found unmatched at a later line is none of these.
+    /// A landing is on the UGV (its `refuel_start` at the same time, or since the line before),
+    /// home at the end, or the failsafe's; one that took off again without a refuel is none.
     fn touchdown_state(&mut self, prev: UavState, now: UavState, r: &mut Report) {
-        if let Some(at) = self.touchdown.take() {
+        if now.mode != UavMode::Landed
+            && let Some(at) = self.touchdown.take()
+        {
             r.flag(
                 Rule::Refuel,
                 format!("t={at}: the UAV landed without a refuel_start (away from the UGV)"),
             );
         }
-        if prev.mode != UavMode::Landed && now.mode == UavMode::Landed {
+        let refuelled = self
+            .refuel_start_at
+            .is_some_and(|rs| rs > prev.t + TOL && rs <= now.t + TOL);
+        if prev.mode != UavMode::Landed && now.mode == UavMode::Landed && !refuelled {
             self.touchdown = Some(now.t);
         }
     }
@@ -413,21 +453,51 @@ impl Walk {
     fn uav_tick(&mut self, prev: UavState, now: UavState, r: &mut Report) {
         let s = &self.spec;
         let t = now.t;
-        if (t - prev.t - s.dt).abs() > TOL {
+        let gap = t - prev.t;
+        let ticks_ok = if self.strict {
+            (gap - s.dt).abs() <= TOL
+        } else {
+            gap > 0.0 && gap <= s.dt + TOL
+        };
+        if !ticks_ok {
+            let want = if self.strict { "dt is" } else { "at most dt," };
             r.flag(
                 Rule::Ticks,
                 format!(
-                    "t={t}: uav state {} s after the previous one, dt is {}",
-                    t - prev.t,
+                    "t={t}: uav state {gap} s after the previous one, {want} {}",
                     s.dt
                 ),
             );
         }
+        self.uav_motion(prev, now, r);
+        self.uav_fuel(prev, now, r);
+        if prev.mode == UavMode::Processing
+            && let Some(tg) = self.processing
+        {
+            self.attempt_ticks[tg] += 1;
+            self.total_ticks[tg] += 1;
+        }
+        self.changed = false;
+    }
+
+    /// At most `speed` between two state lines; not at all while landed or processing (strict:
+    /// the earlier line's mode holds for the whole tick; otherwise only when both lines show it
+    /// and nothing happened between).
+    fn uav_motion(&self, prev: UavState, now: UavState, r: &mut Report) {
+        let s = &self.spec;
+        let t = now.t;
+        let still = |m: UavMode| {
+            if self.strict {
+                prev.mode == m
+            } else {
+                prev.mode == m && now.mode == m && !self.changed
+            }
+        };
         let moved = (now.p - prev.p).norm();
-        let limit = if prev.mode == UavMode::Landed {
+        let limit = if still(UavMode::Landed) {
             0.0
         } else {
-            s.uav_speed * s.dt
+            s.uav_speed * (now.t - prev.t)
         };
         if moved > limit + TOL {
             r.flag(
@@ -435,32 +505,60 @@ impl Walk {
                 format!("t={t}: moved {moved:.6} m in a tick, limit {limit:.6} m"),
             );
         }
-        if prev.mode == UavMode::Processing && moved > TOL {
+        if still(UavMode::Processing) && moved > TOL {
             r.flag(Rule::UavSpeed, format!("t={t}: moved while processing"));
         }
-        let expected = if prev.mode == UavMode::Landed {
-            if self.refuelled && (now.fuel - s.capacity).abs() <= TOL {
-                s.capacity
+    }
+
+    /// The burn between two state lines: strict, exactly the rate for a tick flown and nothing
+    /// landed; otherwise at least the rate for the time surely airborne (both lines airborne,
+    /// no refuel between) and at most it for the time possibly airborne, counted from a
+    /// `refuel_done` between (the tank full then).
+    fn uav_fuel(&self, prev: UavState, now: UavState, r: &mut Report) {
+        let s = &self.spec;
+        let t = now.t;
+        let tol = TOL * s.capacity.max(1.0);
+        if self.strict {
+            let expected = if prev.mode == UavMode::Landed {
+                if self.refuelled && (now.fuel - s.capacity).abs() <= TOL {
+                    s.capacity
+                } else {
+                    prev.fuel
+                }
             } else {
-                prev.fuel
+                prev.fuel - s.burn() * s.dt
+            };
+            if (now.fuel - expected).abs() > tol {
+                r.flag(
+                    Rule::FuelBurn,
+                    format!(
+                        "t={t}: fuel {} after {}, expected {expected}",
+                        now.fuel, prev.fuel
+                    ),
+                );
             }
-        } else {
-            prev.fuel - s.burn() * s.dt
-        };
-        if (now.fuel - expected).abs() > TOL * s.capacity.max(1.0) {
+            return;
+        }
+        let refuelled = self
+            .refuel_done_at
+            .filter(|&rd| rd > prev.t + TOL && rd <= t + TOL);
+        let (base, from) = refuelled.map_or((prev.fuel, prev.t), |rd| (s.capacity, rd));
+        let window = (t - from).max(0.0);
+        let airborne = |m: UavMode| m != UavMode::Landed;
+        let surely = airborne(prev.mode) && airborne(now.mode) && refuelled.is_none();
+        let possibly =
+            !(prev.mode == UavMode::Landed && now.mode == UavMode::Landed) || refuelled.is_some();
+        let low = if surely { s.burn() * window } else { 0.0 };
+        let high = if possibly { s.burn() * window } else { 0.0 };
+        let burnt = base - now.fuel;
+        if burnt < low - tol || burnt > high + tol {
             r.flag(
                 Rule::FuelBurn,
                 format!(
-                    "t={t}: fuel {} after {}, expected {expected}",
-                    now.fuel, prev.fuel
+                    "t={t}: burnt {burnt} since {from} s, between {low} and {high} expected (fuel {} from {base})",
+                    now.fuel
                 ),
             );
-        }
-        if prev.mode == UavMode::Processing
-            && let Some(tg) = self.processing
-        {
-            self.attempt_ticks[tg] += 1;
-            self.total_ticks[tg] += 1;
         }
     }
 
@@ -470,7 +568,9 @@ impl Walk {
         if let (Some(prev), Some(u)) = (self.ugv, self.prev_uav) {
             let moved = (now.position - prev.position).norm();
             let turned = normalize_angle(now.heading - prev.heading).abs();
-            let still = u.mode == UavMode::Landed;
+            // The engine holds the UGV still under a landed UAV; any implementation keeps it
+            // within its limits.
+            let still = self.strict && u.mode == UavMode::Landed;
             let (dl, tl) = if still {
                 (0.0, 0.0)
             } else {
@@ -500,6 +600,7 @@ impl Walk {
             r.flag(Rule::Structure, format!("t={t}: unknown target {target}"));
             return;
         }
+        self.changed = true;
         match *e {
             Event::ProcessingStart { .. } => self.processing_start(t, target, r),
             Event::ProcessingAbandoned { .. } => {
@@ -511,8 +612,12 @@ impl Walk {
                 }
                 if !self.spec.resume {
                     self.total_ticks[target] = 0;
+                    self.earlier_time[target] = 0.0;
+                } else if let Some(s0) = self.started_at {
+                    self.earlier_time[target] += t - s0;
                 }
                 self.processing = None;
+                self.started_at = None;
             }
             // An attempt that never began: the target must not be in processing.
             Event::ProcessingSkipped { .. } => {
@@ -529,13 +634,15 @@ impl Walk {
     }
 
     fn processing_start(&mut self, t: f64, target: usize, r: &mut Report) {
-        if !self.at_target(target) {
+        if !self.at_target(target, t) {
             r.flag(
                 Rule::Processing,
                 format!("t={t}: processing_start of {target} away from it"),
             );
         }
-        if self.uav.is_none_or(|u| u.mode != UavMode::Processing) {
+        // Strict: the tick's state line shows the processing it starts; otherwise it may start
+        // between lines.
+        if self.strict && self.uav.is_none_or(|u| u.mode != UavMode::Processing) {
             r.flag(
                 Rule::Processing,
                 format!("t={t}: processing_start of {target} while not processing"),
@@ -543,22 +650,11 @@ impl Walk {
         }
         self.processing = Some(target);
         self.attempt_ticks[target] = 0;
+        self.started_at = Some(t);
     }
 
     fn processing_done(&mut self, t: f64, tg: usize, cost: f64, costs: &[f64], r: &mut Report) {
-        let s = &self.spec;
-        // The tick that finished it is counted here (its uav line comes next).
-        let ticks = if s.resume {
-            self.total_ticks[tg] + 1
-        } else {
-            self.attempt_ticks[tg] + 1
-        };
-        let need = (((costs[tg] / (s.burn() * s.dt)) - 1e-9).ceil() as u64).max(1);
-        if ticks != need {
-            r.flag(Rule::Processing, format!(
-                "t={t}: target {tg} done after {ticks} tick(s) of processing, its cost {} needs {need}", costs[tg]
-            ));
-        }
+        self.dwell(t, tg, costs[tg], r);
         if (cost - costs[tg]).abs() > TOL {
             r.flag(
                 Rule::Processing,
@@ -568,7 +664,7 @@ impl Walk {
                 ),
             );
         }
-        if !self.at_target(tg) {
+        if !self.at_target(tg, t) {
             r.flag(
                 Rule::Processing,
                 format!("t={t}: target {tg} done away from it"),
@@ -585,7 +681,40 @@ impl Walk {
         }
         self.done[tg] = true;
         self.processing = None;
+        self.started_at = None;
         self.seg_targets.retain(|&x| x != tg);
+    }
+
+    /// How long `tg` was processed before `processing_done` at `t`: strict, in whole ticks,
+    /// `max(1, ceil(cost / (burn·dt)))`; otherwise in time, from `cost / burn` to a tick more
+    /// (over every attempt under `resume`).
+    fn dwell(&self, t: f64, tg: usize, cost: f64, r: &mut Report) {
+        let s = &self.spec;
+        if self.strict {
+            // The tick that finished it is counted here (its uav line comes next).
+            let ticks = if s.resume {
+                self.total_ticks[tg] + 1
+            } else {
+                self.attempt_ticks[tg] + 1
+            };
+            let need = (((cost / (s.burn() * s.dt)) - 1e-9).ceil() as u64).max(1);
+            if ticks != need {
+                r.flag(Rule::Processing, format!(
+                    "t={t}: target {tg} done after {ticks} tick(s) of processing, its cost {cost} needs {need}"
+                ));
+            }
+            return;
+        }
+        let Some(s0) = self.started_at else {
+            return;
+        };
+        let took = t - s0 + if s.resume { self.earlier_time[tg] } else { 0.0 };
+        let need = cost / s.burn();
+        if took < need - TOL || took > need + s.dt + TOL {
+            r.flag(Rule::Processing, format!(
+                "t={t}: target {tg} done after {took:.6} s of processing, its cost {cost} needs {need:.6} s (up to a tick more)"
+            ));
+        }
     }
 
     fn unserviceable(&mut self, t: f64, tg: usize, costs: &[f64], r: &mut Report) {
@@ -608,20 +737,27 @@ impl Walk {
         let (Some(u), Some(g)) = (self.uav, self.ugv) else {
             return;
         };
-        if u.mode != UavMode::Landed {
+        // Strict: the landing tick's state line shows it; otherwise it may land between lines,
+        // each vehicle having moved since its own.
+        if self.strict && u.mode != UavMode::Landed {
             r.flag(
                 Rule::Refuel,
                 format!("t={t}: refuel_start while the UAV is not landed"),
             );
         }
+        let slack = if self.strict {
+            0.0
+        } else {
+            self.reach(u, t) + (t - u.t).max(0.0) * s.ugv.speed
+        };
         let gap = (u.p - g.position).norm();
-        if gap > s.radius + TOL {
+        if gap > s.radius + TOL + slack {
             r.flag(
                 Rule::Refuel,
                 format!("t={t}: landed {gap:.4} m from the UGV, radius {}", s.radius),
             );
         }
-        if (at - u.p).norm() > TOL {
+        if (at - u.p).norm() > TOL + self.reach(u, t) {
             r.flag(
                 Rule::Refuel,
                 format!(
@@ -633,6 +769,7 @@ impl Walk {
         self.landed_at = Some(t);
         self.refuelled = false;
         self.touchdown = None;
+        self.refuel_start_at = Some(t);
     }
 
     fn refuel_done(&mut self, t: f64, r: &mut Report) {
@@ -650,6 +787,7 @@ impl Walk {
             None => r.flag(Rule::Refuel, format!("t={t}: refuel_done while not landed")),
         }
         self.refuelled = true;
+        self.refuel_done_at = Some(t);
     }
 
     /// The paper's invariant for the tick at `t`: the current site is reachable by the UAV

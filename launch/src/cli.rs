@@ -109,7 +109,7 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value = "lockstep")]
     pub mode: protocol::wire::Mode,
     /// Real-time factor in realtime mode (1 = real time, 10 = ten times faster).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = protocol::cli::rtf)]
     pub rtf: f64,
     /// Write the event log (JSON Lines) to this file (the world process writes it).
     #[arg(long)]
@@ -127,7 +127,7 @@ pub struct RunArgs {
     pub restart: Vec<String>,
     /// Seconds each process waits for the others to appear; in real time also how long a lost
     /// ugv-agent has to be replaced before the mission ends.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = protocol::cli::timeout_seconds)]
     pub join_timeout: f64,
     #[command(flatten)]
     pub faults: world_sim::FaultArgs,
@@ -276,6 +276,12 @@ pub struct RenderArgs {
 pub struct CheckArgs {
     /// Event log (JSON Lines).
     pub events: PathBuf,
+    /// Also hold the log to tether's own tick model: every state line exactly `dt` apart, a
+    /// tick's burn exact, processing counted in whole ticks, the UGV still under a landed UAV
+    /// (docs/events.md). Without it the physics is judged by inequalities over each interval,
+    /// so a log from any implementation of the same rules passes.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 #[derive(Debug, Args)]

@@ -47,8 +47,41 @@ pub struct AgentArgs {
     #[command(flatten)]
     pub net: NetArgs,
     /// Seconds to wait for the other processes to appear.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = timeout_seconds)]
     pub join_timeout: f64,
+}
+
+/// The longest timeout a flag takes, s (11.6 days): longer is a typo, and would overflow a
+/// wall-clock instant.
+pub const MAX_TIMEOUT_S: f64 = 1e6;
+
+/// A timeout flag's value: seconds, positive, at most [`MAX_TIMEOUT_S`].
+pub fn timeout_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if !(v.is_finite() && v > 0.0 && v <= MAX_TIMEOUT_S) {
+        return Err(format!(
+            "must be a positive number of seconds up to {MAX_TIMEOUT_S}, got {s}"
+        ));
+    }
+    Ok(v)
+}
+
+/// The real-time factors a mission can be paced at.
+pub const RTF_RANGE: std::ops::RangeInclusive<f64> = 1e-3..=1e6;
+
+/// A `--rtf` value: within [`RTF_RANGE`].
+pub fn rtf(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if !RTF_RANGE.contains(&v) {
+        return Err(format!(
+            "must be a real-time factor from {} to {}, got {s}",
+            RTF_RANGE.start(),
+            RTF_RANGE.end()
+        ));
+    }
+    Ok(v)
 }
 
 /// Logs on stderr, filtered by RUST_LOG (default: warnings; Zenoh's own chatter only on errors).

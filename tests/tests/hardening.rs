@@ -232,7 +232,7 @@ fn an_honestly_failed_log_checks_and_a_dishonest_one_does_not() {
         log.to_str().unwrap()
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    let c = tether!(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
     assert!(stdout(&c).contains("mission failed"), "{}", stdout(&c));
     // The same log claiming success: coverage, the way home and the status are all wrong.
@@ -245,7 +245,7 @@ fn an_honestly_failed_log_checks_and_a_dishonest_one_does_not() {
         format!("{head}\n{}\n", last.replace("\"failed\"", "\"completed\"")),
     )
     .unwrap();
-    let c = tether!(&["check", liar.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", liar.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(1), "{}", stdout(&c));
     for rule in ["coverage", "home", "status"] {
         assert!(
@@ -310,7 +310,7 @@ fn last_line_is_an_interrupted_end(log: &std::path::Path) {
         last["reason"].as_str().unwrap().starts_with("interrupted"),
         "{last}"
     );
-    let c = tether!(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
 }
 
@@ -396,7 +396,7 @@ fn a_case_4_skip_at_arrival_is_logged_counted_and_checked() {
         .filter(|l| l.contains(r#""kind":"processing_abandoned""#))
         .count();
     assert_eq!(s["abandoned"], abandoned as u64, "{s}");
-    let c = tether!(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
 }
 
@@ -484,4 +484,86 @@ fn a_mission_whose_plan_is_megabytes_flies_as_three_processes_as_in_process() {
         log == std::fs::read(&b).unwrap(),
         "run and sim wrote different logs"
     );
+}
+
+/// Timeouts and real-time factors a wall clock cannot hold are usage errors, not panics.
+#[test]
+fn impossible_timeouts_and_rates_are_usage_errors() {
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &[
+                "world",
+                "scenarios/paper.toml",
+                "--mission",
+                "x",
+                "--join-timeout",
+                "nan",
+            ],
+            "--join-timeout",
+        ),
+        (
+            &["agent", "uav", "--mission", "x", "--join-timeout", "1e30"],
+            "--join-timeout",
+        ),
+        (
+            &["run", "scenarios/paper.toml", "--join-timeout", "0"],
+            "--join-timeout",
+        ),
+        (
+            &[
+                "run",
+                "scenarios/paper.toml",
+                "--mode",
+                "realtime",
+                "--rtf",
+                "1e-300",
+            ],
+            "--rtf",
+        ),
+        (
+            &[
+                "world",
+                "scenarios/paper.toml",
+                "--mission",
+                "x",
+                "--rtf",
+                "inf",
+            ],
+            "--rtf",
+        ),
+    ];
+    for (args, flag) in cases {
+        let o = tether!(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(flag), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{args:?}: {}", stderr(&o));
+    }
+}
+
+/// Item 4: the spec of 66,000 targets (and the UAV's first plan) is far over one frame; in
+/// parts it arrives, and the three processes fly the mission until its time limit.
+#[test]
+fn a_66000_target_mission_gets_its_spec_and_plan_across() {
+    let text = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
+    let (a, b) = (
+        text.find("points = [").unwrap(),
+        text.find("]\n\n[processing]").unwrap() + 2,
+    );
+    let text = format!("{}random = 66000{}", &text[..a], &text[b..])
+        .replace("width = 50.0", "width = 1000.0")
+        .replace("height = 50.0", "height = 1000.0")
+        .replace("fuel_capacity = 50.0", "fuel_capacity = 500.0")
+        .replace("max_time = 3600.0", "max_time = 2.0");
+    let sc = write("big66k.toml", &text);
+    let o = tether!(&["run", sc.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let s: serde_json::Value = serde_json::from_str(stdout(&o).lines().last().unwrap()).unwrap();
+    assert_eq!(s["targets"], 66000);
+    assert_eq!(s["ticks"], 41, "flown to the time limit: {s}");
+    assert!(
+        s["reason"].as_str().unwrap().starts_with("time limit"),
+        "{s}"
+    );
+    assert_eq!(s["rejected"]["garbage"], 0);
+    assert_eq!(s["rejected"]["oversized"], 0);
 }

@@ -198,6 +198,6 @@ fn a_mission_completes_across_three_namespaced_hosts() {
     let outs = m.finish(Duration::from_secs(120));
     tests::assert_all_completed(&outs);
     assert!(stdout(&outs[0]).contains(r#""mode":"realtime""#));
-    let c = run_cli(bin!(), &["check", rlog.to_str().unwrap()]);
+    let c = run_cli(bin!(), &["check", "--strict", rlog.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
 }

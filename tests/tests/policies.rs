@@ -48,7 +48,7 @@ fn every_policy_flies_the_paper_mission_and_its_log_checks() {
             assert!(s["reason"].as_str().unwrap().starts_with("fuel depletion"));
         } else {
             // The checker knows nothing of policies: the same rules hold for every one.
-            let c = tether!(&["check", log.to_str().unwrap()]);
+            let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
             assert!(c.status.success(), "{policy}: {}", stdout(&c));
         }
     }

@@ -74,7 +74,7 @@ fn lockstep_logs_equal_the_in_process_engine_byte_for_byte() {
             "case {i}: logs differ"
         );
         if extra.is_empty() {
-            let c = tether!(&["check", b.to_str().unwrap()]);
+            let c = tether!(&["check", "--strict", b.to_str().unwrap()]);
             assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
         }
         if i >= 3 {
@@ -125,7 +125,7 @@ fn realtime_mode_completes_and_its_log_checks() {
     assert_eq!(s["mode"], "realtime");
     let rtf = s["rtf"].as_f64().unwrap();
     assert!(rtf > 5.0 && rtf < 10.5, "achieved rtf {rtf}");
-    let c = tether!(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
 }
 
@@ -370,7 +370,7 @@ fn a_restarted_ugv_agent_resynchronises_and_the_mission_completes() {
     );
     assert!(err.contains("a ugv-agent joined"), "{err}");
     assert_eq!(summary(&r)["status"], "completed");
-    let c = tether!(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
     // The new agent drove: the UGV's position changes after the restart.
     let text = std::fs::read_to_string(&log).unwrap();
@@ -564,23 +564,33 @@ fn airborne() -> PathBuf {
 /// A real-time mission of `airborne()` at five times real time, with one process (`stopped`:
 /// 0 world, 1 uav, 2 ugv) frozen by SIGSTOP from 2.5 s to 5.5 s of wall time.
 fn frozen(name: &str, stopped: usize) -> ([std::process::Output; 3], PathBuf) {
+    let world = ["--rtf".to_string(), "5".to_string()];
+    frozen_in(name, &airborne(), "realtime", &world, stopped, (2500, 3000))
+}
+
+/// A mission of `scenario` in `mode` (the world also given `world`), with one process frozen
+/// by SIGSTOP from `at.0` ms after the start for `at.1` ms.
+fn frozen_in(
+    name: &str,
+    scenario: &Path,
+    mode: &str,
+    world: &[String],
+    stopped: usize,
+    at: (u64, u64),
+) -> ([std::process::Output; 3], PathBuf) {
     let log = out_dir!("processes").join(format!("{name}.jsonl"));
     let hosts = [Host::local(), Host::local(), Host::local()];
-    let sc = airborne();
+    let mut wargs = world.to_vec();
+    wargs.extend(["--events".to_string(), log.to_str().unwrap().to_string()]);
     let m = start_mission(
         bin!(),
-        sc.to_str().unwrap(),
-        &[
-            "--rtf".into(),
-            "5".into(),
-            "--events".into(),
-            log.to_str().unwrap().into(),
-        ],
+        scenario.to_str().unwrap(),
+        &wargs,
         &[
             "--mission".into(),
             format!("{name}-{}", std::process::id()),
             "--mode".into(),
-            "realtime".into(),
+            mode.into(),
         ],
         [&hosts[0], &hosts[1], &hosts[2]],
     );
@@ -589,11 +599,32 @@ fn frozen(name: &str, stopped: usize) -> ([std::process::Output; 3], PathBuf) {
         let ok = Command::new("kill").args([sig, &pid]).status().unwrap();
         assert!(ok.success(), "kill {sig} {pid}");
     };
-    std::thread::sleep(Duration::from_millis(2500));
+    std::thread::sleep(Duration::from_millis(at.0));
     signal("-STOP");
-    std::thread::sleep(Duration::from_secs(3));
+    std::thread::sleep(Duration::from_millis(at.1));
     signal("-CONT");
     (m.finish(Duration::from_secs(120)), log)
+}
+
+/// Item 4 of the hardening issue: in lockstep a tick whose command never comes (the agent
+/// holds its role, but is stuck) ends the mission after the join timeout, naming the process,
+/// instead of waiting for ever.
+#[test]
+fn a_lockstep_world_that_cannot_progress_ends_with_a_reason() {
+    let _serial = serial();
+    let sc = tests::hundred_target_scenario(&out_dir!("processes"));
+    let world = ["--join-timeout".to_string(), "4".to_string()];
+    let started = Instant::now();
+    let ([wo, _, _], _) = frozen_in("stuck", &sc, "lockstep", &world, 2, (3000, 6000));
+    assert!(started.elapsed() < Duration::from_secs(60));
+    assert_eq!(wo.status.code(), Some(1), "{}", stderr(&wo));
+    let s = summary(&wo);
+    let reason = s["reason"].as_str().unwrap();
+    assert!(
+        reason.starts_with("no progress: tick ")
+            && reason.contains("waited 4.0 s for the command of the ugv-agent"),
+        "{reason}"
+    );
 }
 
 /// Item 7 of the hardening issue: a uav-agent frozen in the air is silent; the world lands the
@@ -620,7 +651,7 @@ fn a_frozen_uav_agent_is_met_by_the_failsafe_not_by_an_empty_tank() {
     assert_eq!(lines[n - 2]["kind"], "failsafe", "{}", lines[n - 2]);
     assert_eq!(lines[n - 2]["role"], "uav");
     assert_eq!(lines[n - 1]["reason"], reason);
-    let c = tether!(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
     // The same log with the failsafe line taken out lands the UAV away from the UGV for no
     // reason: check refuses it.
@@ -631,7 +662,7 @@ fn a_frozen_uav_agent_is_met_by_the_failsafe_not_by_an_empty_tank() {
         .collect();
     let bad = out_dir!("processes").join("frozen-uav-cut.jsonl");
     std::fs::write(&bad, cut).unwrap();
-    let c = tether!(&["check", bad.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", bad.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(1), "{}", stdout(&c));
     assert!(
         stdout(&c).contains("landed without a refuel_start"),
@@ -649,6 +680,6 @@ fn a_frozen_world_reanchors_its_clock_and_the_mission_completes() {
     tests::assert_all_completed(&outs);
     let err = stderr(&outs[0]);
     assert!(err.contains("world-sim: stalled for"), "{err}");
-    let c = tether!(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
 }

@@ -66,7 +66,7 @@ fn the_paper_mission_completes_with_replanning_and_passes_the_checker() {
         s["deferred"].as_u64().unwrap() > deferred.len() as u64,
         "{s}"
     );
-    let c = tether!(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}{}", stdout(&c), stderr(&c));
     assert!(stdout(&c).contains("check: ok"), "{}", stdout(&c));
 }
@@ -132,7 +132,7 @@ fn a_partial_mission_exits_1_and_its_log_still_checks() {
     let s = summary(&o);
     assert_eq!(s["status"], "partial");
     assert_eq!(s["unserviceable"], 1);
-    let c = tether!(&["check", log.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
 }
 
@@ -164,13 +164,13 @@ fn check_rejects_a_tampered_log_and_garbage() {
     lines[i] = v.to_string();
     let bad = out_dir!("sim_cli").join("tampered.jsonl");
     std::fs::write(&bad, lines.join("\n")).unwrap();
-    let c = tether!(&["check", bad.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", bad.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(1));
     assert!(stdout(&c).contains("VIOLATION ugv_speed"), "{}", stdout(&c));
 
     let junk = out_dir!("sim_cli").join("junk.jsonl");
     std::fs::write(&junk, "{\"t\":0.0,\"kind\":\"mission_start\"}\nnot json\n").unwrap();
-    let c = tether!(&["check", junk.to_str().unwrap()]);
+    let c = tether!(&["check", "--strict", junk.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(2));
     assert!(stderr(&c).contains("line 1"), "{}", stderr(&c));
 }

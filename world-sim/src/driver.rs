@@ -284,6 +284,26 @@ impl WorldDriver {
         self.end(reason, sink);
     }
 
+    /// Lockstep: the tick waited `waited` s for commands that never came from processes that
+    /// still hold their roles (a stuck process, or frames that cannot arrive). The mission
+    /// cannot make progress: it ends failed, naming them.
+    pub fn stalled(&mut self, waited: f64, sink: &mut dyn EventSink) {
+        if self.done {
+            return;
+        }
+        let missing: Vec<&str> = [(Role::Uav, self.got_uav), (Role::Ugv, self.got_ugv)]
+            .into_iter()
+            .filter(|(_, got)| !got)
+            .map(|(r, _)| r.process_name())
+            .collect();
+        let reason = format!(
+            "no progress: tick {} waited {waited:.1} s for the command of the {}, which still holds its role (stuck, or its frames cannot arrive)",
+            self.world.clock().tick,
+            missing.join(" and the ")
+        );
+        self.end(reason, sink);
+    }
+
     /// The process was told to stop (a signal, or `tether run` gone): the mission ends failed,
     /// reason "interrupted: ...", with its `mission_end` logged like any other end.
     pub fn interrupt(&mut self, why: &str, sink: &mut dyn EventSink) {

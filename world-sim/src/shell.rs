@@ -39,7 +39,7 @@ pub struct WorldArgs {
     #[arg(long)]
     pub events: Option<PathBuf>,
     /// Real-time factor in realtime mode (1 = real time).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = protocol::cli::rtf)]
     pub rtf: f64,
     #[command(flatten)]
     pub faults: FaultArgs,
@@ -48,8 +48,9 @@ pub struct WorldArgs {
     #[command(flatten)]
     pub limits: crate::LimitArgs,
     /// Seconds to wait for the agents to appear; in real time also how long a lost ugv-agent
-    /// has to be replaced before the mission ends.
-    #[arg(long, default_value_t = 30.0)]
+    /// has to be replaced before the mission ends, in lockstep how long a tick waits for a
+    /// command before the mission ends for want of progress.
+    #[arg(long, default_value_t = 30.0, value_parser = protocol::cli::timeout_seconds)]
     pub join_timeout: f64,
 }
 
@@ -234,10 +235,13 @@ impl WorldIo {
         &mut self,
         driver: &mut WorldDriver,
         deadline: Option<Instant>,
+        stall: Duration,
         sink: &mut dyn EventSink,
     ) -> Result<(), u8> {
         // Without a deadline the sleep branch is disabled; `until` is only its placeholder.
         let until = deadline.unwrap_or_else(Instant::now);
+        // Lockstep waits for every command, but not for ever.
+        let give_up = Instant::now() + stall;
         while !driver.ready() {
             let (uav, ugv) = (self.peers.bound(Role::Uav), self.peers.bound(Role::Ugv));
             tokio::select! {
@@ -261,6 +265,9 @@ impl WorldIo {
                     }
                 }
                 _ = tokio::time::sleep_until(until.into()), if deadline.is_some() => break,
+                _ = tokio::time::sleep_until(give_up.into()), if deadline.is_none() => {
+                    driver.stalled(stall.as_secs_f64(), sink);
+                }
                 else => return Err(infra("the bus closed before the tick's commands arrived")),
             }
             self.flush(driver).await?;
@@ -387,6 +394,9 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         // `tether run` times scripted process faults (--kill, --restart) from this line.
         protocol::say!("{MISSION_STARTED} (rtf {})", args.rtf);
     }
+    // Lockstep: a tick that waits this long for a command the world still expects ends the
+    // mission (the same patience as for joining).
+    let stall = Duration::from_secs_f64(args.join_timeout);
     // The wall clock since the start, stalls included (the pacer's own anchor moves past them).
     let began = pace.started;
     let mut last_progress = Instant::now();
@@ -412,7 +422,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         if let Err(code) = io.flush(&mut driver).await {
             return code;
         }
-        if let Err(code) = io.gather(&mut driver, next, &mut tee).await {
+        if let Err(code) = io.gather(&mut driver, next, stall, &mut tee).await {
             return code;
         }
         driver.step(&mut tee);
