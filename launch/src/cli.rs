@@ -35,6 +35,8 @@ pub enum Command {
     Render(RenderArgs),
     /// Write a self-contained HTML page that replays a mission from its event log.
     Replay(ReplayArgs),
+    /// Write a mission's event log as an MCAP file with ROS 2 messages (Foxglove, ros2 bag).
+    Export(ExportArgs),
     /// The fault matrix: fly a scenario under fault profiles within and beyond its radio bound.
     Faults(FaultsArgs),
     /// Check an event log against the rules of the mission it records.
@@ -258,6 +260,17 @@ pub struct ReplayArgs {
     /// Event log (JSON Lines) of a mission.
     pub events: PathBuf,
     /// HTML file to write.
+    #[arg(short, long)]
+    pub out: PathBuf,
+}
+
+/// `tether export` (docs/ros2.md).
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// Event log (JSON Lines) of a mission.
+    pub events: PathBuf,
+    /// MCAP file to write (ROS 2 profile: ros2msg schemas, CDR messages, log time = mission
+    /// time).
     #[arg(short, long)]
     pub out: PathBuf,
 }

@@ -14,8 +14,10 @@ mod drawn;
 pub mod engine;
 pub mod events_out;
 mod exit;
+mod export;
 pub mod faults_cmd;
 mod input;
+mod mcap;
 mod plan_cmd;
 pub mod render;
 pub mod replay;
@@ -88,6 +90,7 @@ pub fn dispatch(cli: Cli, out: &mut dyn std::io::Write) -> Result<u8, CliError> 
         Command::Compare(a) => compare_cmd::run(&a, out),
         Command::Render(a) => render::run(&a, out),
         Command::Replay(a) => replay::run(&a, out),
+        Command::Export(a) => export::run(&a, out),
         Command::Faults(a) => faults_cmd::run(&a, out),
         Command::Tsp(a) => tsp_cmd::run(&a, out),
         Command::Bench(b) => bench::run(&b, out),

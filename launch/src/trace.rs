@@ -17,11 +17,18 @@ pub fn load(log: &Path) -> Result<Trace, CliError> {
 
 /// Parses JSON Lines, naming the line of the first bad one.
 pub fn parse_log(text: &str) -> Result<Vec<LogLine>, String> {
+    Ok(parse_lines(text)?.into_iter().map(|(l, _)| l).collect())
+}
+
+/// As [`parse_log`], each line with its text.
+pub fn parse_lines(text: &str) -> Result<Vec<(LogLine, &str)>, String> {
     text.lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
         .map(|(i, l)| {
-            serde_json::from_str(l).map_err(|e| format!("line {}: not a log line: {e}", i + 1))
+            serde_json::from_str(l)
+                .map(|line| (line, l))
+                .map_err(|e| format!("line {}: not a log line: {e}", i + 1))
         })
         .collect()
 }

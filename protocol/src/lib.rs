@@ -8,7 +8,8 @@
 //! validates what comes back (bincode 2; docs/protocol.md), `keys` the one module of key
 //! expressions. `faults` and `links` are the fault model and its wiring to a mission's links;
 //! `driver` is the agent side of a tick, `peers` who holds each role and `admit` which frames
-//! of theirs count, all sans-IO.
+//! of theirs count, all sans-IO. `ros2` is the ROS 2 side: CDR and the message types tether
+//! speaks to ROS 2 tools (docs/ros2.md).
 //!
 //! With the `net` feature (on by default) it also has the IO half: `bus` (a typed bus over a
 //! Zenoh session), `shell` (what every process shell shares) and `cli` (the role flags). It is
@@ -24,6 +25,7 @@ pub mod links;
 pub mod messages;
 pub mod peers;
 mod role;
+pub mod ros2;
 pub mod wire;
 
 #[cfg(feature = "net")]

@@ -1,0 +1,141 @@
+//! ROS 2 interop, checked by foreign decoders (docs/ros2.md): `tether export` writes a log as
+//! MCAP that the Python `mcap` and `mcap-ros2-support` readers decode message by message from
+//! the file's own schemas, and `rosbags` decodes again with its own ROS 2 Jazzy type store,
+//! recomputing every type's RIHS01 hash.
+
+use std::process::Command;
+use tests::{out_dir, stderr, stdout, tether, workspace_root};
+
+fn have_ros2_python() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import rosbags, mcap, mcap_ros2"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        if std::env::var("TETHER_REQUIRE_ROS2PY").as_deref() == Ok("1") {
+            panic!(
+                "python3 with rosbags, mcap and mcap-ros2-support is required (TETHER_REQUIRE_ROS2PY=1)"
+            );
+        }
+        eprintln!("SKIPPED: pip install rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0");
+    }
+    ok
+}
+
+/// The message count per topic a log makes (docs/ros2.md).
+fn expected_counts(log: &str) -> serde_json::Value {
+    let kinds: Vec<String> = log
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["kind"]
+                .as_str()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    let n = |k: &[&str]| kinds.iter().filter(|x| k.contains(&x.as_str())).count();
+    let uav = n(&["uav"]);
+    let targets = 1 + n(&[
+        "processing_start",
+        "processing_done",
+        "processing_abandoned",
+        "processing_skipped",
+        "target_unserviceable",
+    ]);
+    let mut m = serde_json::json!({
+        "/clock": uav,
+        "/tether/uav/pose": uav,
+        "/tether/uav/fuel": uav,
+        "/tether/ugv/pose": n(&["ugv"]),
+        "/tether/plan": n(&["plan"]),
+        "/tether/refuel_site": n(&["site_update"]),
+        "/tether/targets": targets,
+        "/tether/events": kinds.len(),
+    });
+    m.as_object_mut()
+        .unwrap()
+        .retain(|_, v| v.as_u64() != Some(0));
+    m
+}
+
+#[test]
+fn an_exported_mcap_reads_back_with_every_message() {
+    if !have_ros2_python() {
+        return;
+    }
+    let dir = out_dir!("ros2");
+    let log = dir.join("paper.jsonl");
+    let paper = workspace_root().join("scenarios/paper.toml");
+    let o = tether!(&[
+        "sim",
+        paper.to_str().unwrap(),
+        "--events",
+        log.to_str().unwrap()
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let mcap = dir.join("paper.mcap");
+    let o = tether!(&[
+        "export",
+        log.to_str().unwrap(),
+        "-o",
+        mcap.to_str().unwrap()
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).starts_with("wrote "), "{}", stdout(&o));
+    let pinned: serde_json::Map<String, serde_json::Value> = protocol::ros2::TYPES
+        .iter()
+        .map(|t| (t.name.to_string(), t.rihs01.into()))
+        .collect();
+    let pinned_path = dir.join("pinned.json");
+    std::fs::write(&pinned_path, serde_json::Value::Object(pinned).to_string()).unwrap();
+    let script = workspace_root().join("tests/py/mcap_check.py");
+    let py = Command::new("python3")
+        .args([&script, &mcap, &log, &pinned_path])
+        .output()
+        .unwrap();
+    assert!(
+        py.status.success(),
+        "{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    let got: serde_json::Value = serde_json::from_slice(&py.stdout).unwrap();
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(got["counts"], expected_counts(&text), "{got}");
+    assert_eq!(
+        got["bad_hash"],
+        serde_json::json!([]),
+        "pinned RIHS01 hashes: {got}"
+    );
+    assert_eq!(got["mismatch"], serde_json::json!([]), "{got}");
+    assert_eq!(
+        got["statistics"].as_u64(),
+        Some(
+            got["counts"]
+                .as_object()
+                .unwrap()
+                .values()
+                .map(|v| v.as_u64().unwrap())
+                .sum()
+        )
+    );
+    assert_eq!(
+        got["types"]["/tether/targets"],
+        "visualization_msgs/msg/MarkerArray"
+    );
+}
+
+#[test]
+fn export_refuses_what_is_not_a_mission_log() {
+    let dir = out_dir!("ros2");
+    let junk = dir.join("junk.jsonl");
+    std::fs::write(&junk, "{\"t\":0.0,\"kind\":\"refuel_done\"}\n").unwrap();
+    let out = dir.join("junk.mcap");
+    for (log, needle) in [
+        (junk.to_str().unwrap(), "not a mission's log"),
+        ("/nonexistent/x.jsonl", "cannot read event log"),
+    ] {
+        let o = tether!(&["export", log, "-o", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{}", stderr(&o));
+    }
+}
