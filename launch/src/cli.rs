@@ -136,6 +136,8 @@ pub struct RunArgs {
     #[command(flatten)]
     pub limits: world_sim::LimitArgs,
     #[command(flatten)]
+    pub ros2: protocol::ros2_bus::Ros2Args,
+    #[command(flatten)]
     pub policy: world_sim::PolicyArgs,
     #[command(flatten)]
     pub draw: DrawArgs,

@@ -183,7 +183,8 @@ impl Launcher<'_> {
                     .args(["--rtf", &a.rtf.to_string()])
                     .args(a.faults.to_args())
                     .args(a.limits.to_args())
-                    .args(a.policy.to_args());
+                    .args(a.policy.to_args())
+                    .args(a.ros2.to_args());
                 if let Some(s) = a.seed {
                     cmd.args(["--seed", &s.to_string()]);
                 }

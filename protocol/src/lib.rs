@@ -12,7 +12,8 @@
 //! speaks to ROS 2 tools (docs/ros2.md).
 //!
 //! With the `net` feature (on by default) it also has the IO half: `bus` (a typed bus over a
-//! Zenoh session), `shell` (what every process shell shares) and `cli` (the role flags). It is
+//! Zenoh session), `ros2_bus` (the live ROS 2 side, `--ros2`), `shell` (what every process shell
+//! shares) and `cli` (the role flags). It is
 //! the only library crate that knows Zenoh, and only there.
 
 pub mod admit;
@@ -32,6 +33,8 @@ pub mod wire;
 pub mod bus;
 #[cfg(feature = "net")]
 pub mod cli;
+#[cfg(feature = "net")]
+pub mod ros2_bus;
 #[cfg(feature = "net")]
 pub mod shell;
 #[cfg(feature = "net")]

@@ -509,3 +509,108 @@ impl Translator {
         out.push((Topic::Targets, target_markers(t, &self.targets)));
     }
 }
+
+/// How tether's publishers appear in a ROS 2 graph on rmw_zenoh (Jazzy, 0.2.x): the keys,
+/// the liveliness tokens and the attachment every sample carries (docs/ros2.md).
+pub mod graph {
+    use super::{RosType, Topic};
+
+    /// The node's name and namespace (root) and enclave (root), as `ros2 node list` shows it.
+    pub const NODE: &str = "tether";
+
+    /// The QoS the publishers declare, as rmw_zenoh writes it in a token: best effort (2),
+    /// volatile (2), the rest rmw_zenoh's defaults (empty fields). Samples are dropped under
+    /// congestion rather than slow the mission, so nothing stronger is promised.
+    pub const QOS: &str = "2:2:,:,:,:,,";
+
+    /// `/` in a name, as a key expression's chunk must hold it.
+    pub fn mangle(name: &str) -> String {
+        name.replace('/', "%")
+    }
+
+    /// The key a topic's samples are put on: `<domain>/<topic>/<dds type>/<RIHS01 hash>`.
+    pub fn data_key(domain: u32, topic: Topic) -> String {
+        let ty: RosType = topic.ros_type();
+        format!(
+            "{domain}/{}/{}/{}",
+            topic.name().trim_start_matches('/'),
+            ty.dds_name(),
+            ty.rihs01
+        )
+    }
+
+    /// A Zenoh session id as rmw_zenoh prints it: the bytes most significant first, each in hex
+    /// without padding.
+    pub fn zid_string(le_bytes: &[u8]) -> String {
+        le_bytes.iter().rev().map(|b| format!("{b:x}")).collect()
+    }
+
+    /// The node's liveliness token (entity id = node id = 0).
+    pub fn node_token(domain: u32, zid: &str) -> String {
+        format!("@ros2_lv/{domain}/{zid}/0/0/NN/%/%/{NODE}")
+    }
+
+    /// A publisher's liveliness token; `id` is its entity id within the node (from 1).
+    pub fn publisher_token(domain: u32, zid: &str, id: u32, topic: Topic) -> String {
+        let ty = topic.ros_type();
+        format!(
+            "@ros2_lv/{domain}/{zid}/0/{id}/MP/%/%/{NODE}/{}/{}/{}/{QOS}",
+            mangle(topic.name()),
+            ty.dds_name(),
+            ty.rihs01
+        )
+    }
+
+    /// A publisher's 16-byte GID: two FNV-1a 64-bit hashes of its token (the second seeded
+    /// differently), little endian. rmw_zenoh hashes the same key with XXH3-128; a GID only has
+    /// to be unique and stable per publisher, which both are.
+    pub fn gid(token: &str) -> [u8; 16] {
+        let fnv = |seed: u64| {
+            token
+                .bytes()
+                .fold(seed, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+        };
+        let mut g = [0u8; 16];
+        g[..8].copy_from_slice(&fnv(0xcbf2_9ce4_8422_2325).to_le_bytes());
+        g[8..].copy_from_slice(&fnv(0x6c62_272e_07bb_0142).to_le_bytes());
+        g
+    }
+
+    /// The 33-byte attachment rmw_zenoh subscribers require: the sequence number (i64 LE), the
+    /// source timestamp (ns since the Unix epoch, i64 LE), the GID's length (one byte, 16) and
+    /// the GID.
+    pub fn attachment(seq: i64, unix_ns: i64, gid: &[u8; 16]) -> [u8; 33] {
+        let mut a = [0u8; 33];
+        a[..8].copy_from_slice(&seq.to_le_bytes());
+        a[8..16].copy_from_slice(&unix_ns.to_le_bytes());
+        a[16] = 16;
+        a[17..].copy_from_slice(gid);
+        a
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        #[test]
+        fn keys_tokens_and_attachment_byte_for_byte() {
+            assert_eq!(
+                data_key(0, Topic::UavPose),
+                "0/tether/uav/pose/geometry_msgs::msg::dds_::PoseStamped_/RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8"
+            );
+            assert_eq!(zid_string(&[0x01, 0xab, 0x00, 0x10]), "100ab1");
+            assert_eq!(node_token(3, "ab12"), "@ros2_lv/3/ab12/0/0/NN/%/%/tether");
+            assert_eq!(
+                publisher_token(0, "ab12", 7, Topic::Clock),
+                "@ros2_lv/0/ab12/0/7/MP/%/%/tether/%clock/rosgraph_msgs::msg::dds_::Clock_/RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564/2:2:,:,:,:,,"
+            );
+            let g = gid("k");
+            let a = attachment(5, -1, &g);
+            assert_eq!(&a[..8], &[5, 0, 0, 0, 0, 0, 0, 0]);
+            assert_eq!(&a[8..16], &[0xff; 8]);
+            assert_eq!(a[16], 0x10);
+            assert_eq!(&a[17..], &g);
+            assert_ne!(gid("k"), gid("l"));
+        }
+    }
+}

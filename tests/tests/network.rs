@@ -587,6 +587,9 @@ fn replayed_forged_and_mute_frames_change_nothing() {
     });
     let log = out_dir!("network").join("replay-second.jsonl");
     let (live, sub) = rt.block_on(capture(&session, &mission, 300));
+    // Once its 300 frames are in, the capture stops subscribing: a subscriber that reads slowly
+    // under a loaded machine holds reliable publishers up (docs/security.md).
+    let mut sub = Some(sub);
     let Mission {
         mut world,
         uav,
@@ -622,6 +625,7 @@ fn replayed_forged_and_mute_frames_change_nothing() {
             // This run's own first frames, played back once they are all in.
             let now: Vec<_> = live.lock().unwrap().clone();
             if now.len() == 300 {
+                sub.take();
                 for (key, bytes) in &now {
                     session.put(key, bytes.clone()).await.unwrap();
                     played += 1;

@@ -139,3 +139,106 @@ fn export_refuses_what_is_not_a_mission_log() {
         assert!(stderr(&o).contains(needle), "{}", stderr(&o));
     }
 }
+
+/// A real-time mission with `--ros2`, its ROS 2 side connected to a stand-in for rmw_zenohd
+/// (a Zenoh router in Python) that decodes every sample with rosbags.
+#[test]
+fn a_live_mission_is_decoded_sample_for_sample_by_rosbags() {
+    if !have_ros2_python() {
+        return;
+    }
+    let _serial = tests::serial();
+    let dir = out_dir!("ros2");
+    let text = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
+    let (a, b) = (
+        text.find("points = [").unwrap(),
+        text.find("]\n\n[processing]").unwrap() + 2,
+    );
+    let sc = dir.join("live.toml");
+    std::fs::write(
+        &sc,
+        format!(
+            "{}points = [[20.0, 30.0], [30.0, 22.0]]{}\n[comms]\nmax_delay = 0.5\n",
+            &text[..a],
+            &text[b..]
+        ),
+    )
+    .unwrap();
+    let log = dir.join("live.jsonl");
+    let port = tests::free_port();
+    let mut py = Command::new("python3")
+        .args([
+            workspace_root()
+                .join("tests/py/ros2_live.py")
+                .to_str()
+                .unwrap(),
+            &port.to_string(),
+            "0",
+            log.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut out = std::io::BufReader::new(py.stdout.take().unwrap());
+    let mut ready = String::new();
+    std::io::BufRead::read_line(&mut out, &mut ready).unwrap();
+    assert_eq!(ready.trim(), "ready");
+    let o = tether!(&[
+        "run",
+        sc.to_str().unwrap(),
+        "--mode",
+        "realtime",
+        "--rtf",
+        "5",
+        "--events",
+        log.to_str().unwrap(),
+        "--ros2",
+        "--ros-domain-id",
+        "0",
+        "--ros2-connect",
+        &format!("tcp/127.0.0.1:{port}"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let mut report = String::new();
+    std::io::Read::read_to_string(&mut out, &mut report).unwrap();
+    let status = py.wait().unwrap();
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut py.stderr.take().unwrap(), &mut err).unwrap();
+    assert!(status.success(), "{err}");
+    let got: serde_json::Value = serde_json::from_str(report.trim()).unwrap();
+    assert_eq!(got["bad_attachment"], 0, "{got}");
+    assert_eq!(got["bad_hash"], serde_json::json!([]), "{got}");
+    assert_eq!(got["undecodable"], serde_json::json!([]), "{got}");
+    assert_eq!(got["mismatch"], serde_json::json!([]), "{got}");
+    let want = expected_counts(&std::fs::read_to_string(&log).unwrap());
+    eprintln!("received {} of {want}", got["counts"]);
+    for (topic, n) in want.as_object().unwrap() {
+        let n = n.as_u64().unwrap();
+        let k = got["counts"][topic].as_u64().unwrap_or(0);
+        assert!(
+            k * 100 >= n * 99 && k <= n,
+            "{topic}: {k} of {n} samples arrived: {got}"
+        );
+    }
+    let tokens: Vec<&str> = got["tokens"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_str().unwrap())
+        .collect();
+    assert!(
+        tokens.iter().any(|t| t.ends_with("/NN/%/%/tether")),
+        "the node's token: {tokens:?}"
+    );
+    for topic in protocol::ros2::Topic::ALL {
+        let name = protocol::ros2::graph::mangle(topic.name());
+        assert!(
+            tokens
+                .iter()
+                .any(|t| t.contains("/MP/%/%/tether/") && t.contains(&format!("/{name}/"))),
+            "a publisher token for {}: {tokens:?}",
+            topic.name()
+        );
+    }
+}

@@ -47,6 +47,8 @@ pub struct WorldArgs {
     pub policy: PolicyArgs,
     #[command(flatten)]
     pub limits: crate::LimitArgs,
+    #[command(flatten)]
+    pub ros2: protocol::ros2_bus::Ros2Args,
     /// Seconds to wait for the agents to appear; in real time also how long a lost ugv-agent
     /// has to be replaced before the mission ends, in lockstep how long a tick waits for a
     /// command before the mission ends for want of progress.
@@ -369,10 +371,19 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     if let Err(code) = join_or_stop(&mut io, &bus, args, &mut stop).await {
         return code;
     }
+    let ros2 = if args.ros2.ros2 {
+        match protocol::ros2_bus::Ros2Bus::open(&args.ros2).await {
+            Ok(r) => Some(r),
+            Err(e) => return usage(e),
+        }
+    } else {
+        None
+    };
     let mut tee = TelemetrySink {
         inner: sink,
         telemetry,
         pending: Vec::new(),
+        ros2,
     };
     let mut driver = WorldDriver::new(scenario, args.net.mode);
     // Real time: a lost UGV agent has the join timeout, in sim seconds at this rtf, to return.
@@ -454,6 +465,9 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     let acks = io.finish(&driver, agents_code).await;
     let line = summary_line(summary, args.net.mode, bus.rejects(), acks, wall);
     println!("{line}");
+    if let Some(r) = tee.ros2.take() {
+        r.close().await;
+    }
     bus.close().await;
     protocol::shell::report_rss("world-sim");
     code
@@ -490,28 +504,36 @@ fn summary_line(
     }
 }
 
-/// The world's sink in a process: the log (file or nothing) and, while watched, telemetry.
+/// The world's sink in a process: the log (file or nothing), telemetry while watched, and the
+/// ROS 2 topics with `--ros2`.
 struct TelemetrySink<'a> {
     inner: &'a mut dyn EventSink,
     telemetry: ObserverPub,
     pending: Vec<String>,
+    ros2: Option<protocol::ros2_bus::Ros2Bus>,
 }
 
 impl EventSink for TelemetrySink<'_> {
     fn wants_states(&self) -> bool {
-        self.inner.wants_states() || self.telemetry.watched()
+        self.inner.wants_states() || self.telemetry.watched() || self.ros2.is_some()
     }
 
     fn emit(&mut self, t: f64, event: Event) {
-        if self.telemetry.watched() {
-            let line = LogLine { t, event };
-            if let Ok(s) = serde_json::to_string(&line) {
+        let watched = self.telemetry.watched();
+        if !watched && self.ros2.is_none() {
+            self.inner.emit(t, event);
+            return;
+        }
+        let line = LogLine { t, event };
+        if let Ok(s) = serde_json::to_string(&line) {
+            if let Some(r) = &mut self.ros2 {
+                r.line(&line, &s);
+            }
+            if watched {
                 self.pending.push(s);
             }
-            self.inner.emit(t, line.event);
-        } else {
-            self.inner.emit(t, event);
         }
+        self.inner.emit(t, line.event);
     }
 }
 
@@ -520,6 +542,9 @@ impl TelemetrySink<'_> {
     async fn publish(&mut self) {
         for line in self.pending.drain(..) {
             self.telemetry.put(line).await;
+        }
+        if let Some(r) = &mut self.ros2 {
+            r.publish().await;
         }
     }
 }
