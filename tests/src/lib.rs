@@ -300,3 +300,20 @@ pub fn split_csv(line: &str) -> Vec<String> {
     out.push(field);
     out
 }
+
+/// Whether python3 imports `modules` (comma-separated, as `import` takes them). When not, the
+/// caller skips (printing `pip`, the packages to install), unless `require` is set to 1 in the
+/// environment: then the test fails, as CI wants.
+pub fn python_has(modules: &str, require: &str, pip: &str) -> bool {
+    let ok = std::process::Command::new("python3")
+        .args(["-c", &format!("import {modules}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        if std::env::var(require).as_deref() == Ok("1") {
+            panic!("python3 with {modules} is required ({require}=1): pip install {pip}");
+        }
+        eprintln!("SKIPPED: python3 cannot import {modules} (pip install {pip})");
+    }
+    ok
+}

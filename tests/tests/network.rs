@@ -151,17 +151,7 @@ fn telemetry_reaches_a_plain_zenoh_subscriber_as_the_log_lines() {
 }
 
 fn have_python_zenoh() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import zenoh"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        if std::env::var("TETHER_REQUIRE_PYZENOH").as_deref() == Ok("1") {
-            panic!("python3 with eclipse-zenoh is required (TETHER_REQUIRE_PYZENOH=1)");
-        }
-        eprintln!("SKIPPED: python3 cannot import zenoh (pip install eclipse-zenoh==1.10.2)");
-    }
-    ok
+    tests::python_has("zenoh", "TETHER_REQUIRE_PYZENOH", "eclipse-zenoh==1.10.2")
 }
 
 #[test]

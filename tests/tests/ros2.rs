@@ -7,19 +7,11 @@ use std::process::Command;
 use tests::{out_dir, stderr, stdout, tether, workspace_root};
 
 fn have_ros2_python() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import rosbags, mcap, mcap_ros2"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        if std::env::var("TETHER_REQUIRE_ROS2PY").as_deref() == Ok("1") {
-            panic!(
-                "python3 with rosbags, mcap and mcap-ros2-support is required (TETHER_REQUIRE_ROS2PY=1)"
-            );
-        }
-        eprintln!("SKIPPED: pip install rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0");
-    }
-    ok
+    tests::python_has(
+        "rosbags, mcap, mcap_ros2",
+        "TETHER_REQUIRE_ROS2PY",
+        "rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0",
+    )
 }
 
 /// The message count per topic a log makes (docs/ros2.md).

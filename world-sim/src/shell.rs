@@ -355,6 +355,61 @@ async fn join_or_stop(
     }
 }
 
+/// The world's driver for `scenario`, with the real-time limits the flags set.
+fn new_driver(args: &WorldArgs, scenario: &Scenario) -> WorldDriver {
+    let mut driver = WorldDriver::new(scenario, args.net.mode);
+    // Real time: a lost UGV agent has the join timeout, in sim seconds at this rtf, to return.
+    driver.set_rejoin_timeout(args.join_timeout * args.rtf);
+    if args.net.mode == Mode::Realtime {
+        driver.set_silence_floor(SILENCE_FLOOR.as_secs_f64() * args.rtf);
+    }
+    driver
+}
+
+/// The ROS 2 side, with `--ros2`.
+async fn open_ros2(
+    args: &protocol::ros2_bus::Ros2Args,
+) -> Result<Option<protocol::ros2_bus::Ros2Bus>, u8> {
+    if !args.ros2 {
+        return Ok(None);
+    }
+    protocol::ros2_bus::Ros2Bus::open(args)
+        .await
+        .map(Some)
+        .map_err(usage)
+}
+
+/// The mission is over: the agents are told and acknowledge, the summary is printed, the ROS 2
+/// side closed. Returns the world's exit code.
+async fn conclude(
+    io: &mut WorldIo,
+    bus: &Bus,
+    driver: &WorldDriver,
+    tee: &mut TelemetrySink<'_>,
+    stopped: Option<protocol::stop::StopCause>,
+    (mode, wall): (Mode, f64),
+) -> u8 {
+    let summary = driver.summary();
+    let code = match stopped {
+        Some(cause) => cause.exit_code(),
+        None if summary.status == MissionStatus::Completed => exit::OK,
+        None => exit::MISSION,
+    };
+    // The agents end as for any failed mission; the world's own code says it was stopped.
+    let agents_code = if stopped.is_some() {
+        exit::MISSION
+    } else {
+        code
+    };
+    let acks = io.finish(driver, agents_code).await;
+    let line = summary_line(summary, mode, bus.rejects(), acks, wall);
+    println!("{line}");
+    if let Some(r) = tee.ros2.take() {
+        r.close().await;
+    }
+    code
+}
+
 async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) -> u8 {
     let bus = match protocol::shell::open(&args.net.options(), Role::World).await {
         Ok(b) => b,
@@ -371,13 +426,9 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     if let Err(code) = join_or_stop(&mut io, &bus, args, &mut stop).await {
         return code;
     }
-    let ros2 = if args.ros2.ros2 {
-        match protocol::ros2_bus::Ros2Bus::open(&args.ros2).await {
-            Ok(r) => Some(r),
-            Err(e) => return usage(e),
-        }
-    } else {
-        None
+    let ros2 = match open_ros2(&args.ros2).await {
+        Ok(r) => r,
+        Err(code) => return code,
     };
     let mut tee = TelemetrySink {
         inner: sink,
@@ -385,12 +436,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         pending: Vec::new(),
         ros2,
     };
-    let mut driver = WorldDriver::new(scenario, args.net.mode);
-    // Real time: a lost UGV agent has the join timeout, in sim seconds at this rtf, to return.
-    driver.set_rejoin_timeout(args.join_timeout * args.rtf);
-    if args.net.mode == Mode::Realtime {
-        driver.set_silence_floor(SILENCE_FLOOR.as_secs_f64() * args.rtf);
-    }
+    let mut driver = new_driver(args, scenario);
     driver.start(&mut tee);
     if let Err(code) = io.flush(&mut driver).await {
         return code;
@@ -450,24 +496,15 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         }
     }
     let wall = began.elapsed().as_secs_f64();
-    let summary = driver.summary();
-    let code = match stopped {
-        Some(cause) => cause.exit_code(),
-        None if summary.status == MissionStatus::Completed => exit::OK,
-        None => exit::MISSION,
-    };
-    // The agents end as for any failed mission; the world's own code says it was stopped.
-    let agents_code = if stopped.is_some() {
-        exit::MISSION
-    } else {
-        code
-    };
-    let acks = io.finish(&driver, agents_code).await;
-    let line = summary_line(summary, args.net.mode, bus.rejects(), acks, wall);
-    println!("{line}");
-    if let Some(r) = tee.ros2.take() {
-        r.close().await;
-    }
+    let code = conclude(
+        &mut io,
+        &bus,
+        &driver,
+        &mut tee,
+        stopped,
+        (args.net.mode, wall),
+    )
+    .await;
     bus.close().await;
     protocol::shell::report_rss("world-sim");
     code
