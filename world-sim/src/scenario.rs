@@ -28,6 +28,12 @@ pub enum ProcessingModel {
     Uniform { min: f64, max: f64 },
     /// Exponential with this mean.
     Exponential { mean: f64 },
+    /// Log-normal with this mean (fuel units) and `sigma`, the standard deviation of the cost's
+    /// logarithm: a long right tail, most costs below the mean.
+    Lognormal { mean: f64, sigma: f64 },
+    /// `high` with probability `p_high`, else `low`: two kinds of target, told apart only when
+    /// processed.
+    Bimodal { low: f64, high: f64, p_high: f64 },
     /// Exactly these, one per target in the scenario's order.
     Fixed { values: Vec<f64> },
 }
@@ -206,6 +212,8 @@ struct RawTargets {
 enum ModelKind {
     Uniform,
     Exponential,
+    Lognormal,
+    Bimodal,
     Fixed,
 }
 
@@ -216,6 +224,10 @@ struct RawProcessing {
     min: Option<Spanned<f64>>,
     max: Option<Spanned<f64>>,
     mean: Option<Spanned<f64>>,
+    sigma: Option<Spanned<f64>>,
+    low: Option<Spanned<f64>>,
+    high: Option<Spanned<f64>>,
+    p_high: Option<Spanned<f64>>,
     values: Option<Spanned<Vec<Spanned<f64>>>>,
     on_abandon: Option<Spanned<OnAbandon>>,
 }
@@ -449,6 +461,27 @@ impl Scenario {
             ProcessingModel::Exponential { mean } => (0..n)
                 .map(|_| -mean * (1.0 - unit_f64(&mut rng)).ln())
                 .collect(),
+            ProcessingModel::Lognormal { mean, sigma } => {
+                // ln(cost) ~ N(mu, sigma) with mu set so that the cost's mean is `mean`; the
+                // normal by Box-Muller, two uniforms per target.
+                let mu = mean.ln() - sigma * sigma / 2.0;
+                (0..n)
+                    .map(|_| {
+                        let (u1, u2) = (1.0 - unit_f64(&mut rng), unit_f64(&mut rng));
+                        let z = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+                        (mu + sigma * z).exp()
+                    })
+                    .collect()
+            }
+            ProcessingModel::Bimodal { low, high, p_high } => (0..n)
+                .map(|_| {
+                    if unit_f64(&mut rng) < *p_high {
+                        *high
+                    } else {
+                        *low
+                    }
+                })
+                .collect(),
             ProcessingModel::Fixed { values } => values.clone(),
         }
     }
@@ -614,27 +647,11 @@ fn read_processing(
     n_targets: usize,
 ) -> Result<(ProcessingModel, OnAbandon), ScenarioError> {
     let p = raw.get_ref();
-    let span = |v: &Option<Spanned<f64>>| v.as_ref().map(|s| s.span());
-    fn need<'v>(
-        cx: &Ctx<'_>,
-        table: Range<usize>,
-        field: &str,
-        v: &'v Option<Spanned<f64>>,
-        model: &str,
-    ) -> Result<&'v Spanned<f64>, ScenarioError> {
-        v.as_ref().ok_or_else(|| {
-            cx.err(
-                Some(table),
-                format!("processing.{field} is required by model \"{model}\""),
-            )
-        })
-    }
     let model = match p.model.get_ref() {
         ModelKind::Uniform => {
-            cx.unused("uniform", "mean", span(&p.mean))?;
-            cx.unused("uniform", "values", p.values.as_ref().map(|v| v.span()))?;
-            let min_v = need(cx, raw.span(), "min", &p.min, "uniform")?;
-            let max_v = need(cx, raw.span(), "max", &p.max, "uniform")?;
+            only(cx, p, "uniform", &["min", "max"])?;
+            let min_v = field(cx, raw, "min", &p.min, "uniform")?;
+            let max_v = field(cx, raw, "max", &p.max, "uniform")?;
             let min = cx.non_negative("processing.min", min_v)?;
             let max = cx.non_negative("processing.max", max_v)?;
             if max < min {
@@ -646,48 +663,133 @@ fn read_processing(
             ProcessingModel::Uniform { min, max }
         }
         ModelKind::Exponential => {
-            cx.unused("exponential", "min", span(&p.min))?;
-            cx.unused("exponential", "max", span(&p.max))?;
-            cx.unused("exponential", "values", p.values.as_ref().map(|v| v.span()))?;
-            let mean = cx.positive(
-                "processing.mean",
-                need(cx, raw.span(), "mean", &p.mean, "exponential")?,
-            )?;
-            ProcessingModel::Exponential { mean }
-        }
-        ModelKind::Fixed => {
-            cx.unused("fixed", "min", span(&p.min))?;
-            cx.unused("fixed", "max", span(&p.max))?;
-            cx.unused("fixed", "mean", span(&p.mean))?;
-            let values = p.values.as_ref().ok_or_else(|| {
-                cx.err(
-                    Some(raw.span()),
-                    "processing.values is required by model \"fixed\"",
-                )
-            })?;
-            if values.get_ref().len() != n_targets {
-                return Err(cx.err(
-                    Some(values.span()),
-                    format!(
-                        "processing.values has {} entries but the scenario has {n_targets} targets: give one per target",
-                        values.get_ref().len()
-                    ),
-                ));
+            only(cx, p, "exponential", &["mean"])?;
+            let mean = field(cx, raw, "mean", &p.mean, "exponential")?;
+            ProcessingModel::Exponential {
+                mean: cx.positive("processing.mean", mean)?,
             }
-            let values = values
-                .get_ref()
-                .iter()
-                .enumerate()
-                .map(|(i, v)| cx.non_negative(&format!("processing.values[{i}]"), v))
-                .collect::<Result<Vec<_>, _>>()?;
-            ProcessingModel::Fixed { values }
         }
+        ModelKind::Lognormal => lognormal(cx, raw)?,
+        ModelKind::Bimodal => bimodal(cx, raw)?,
+        ModelKind::Fixed => fixed(cx, raw, n_targets)?,
     };
     let on_abandon = p
         .on_abandon
         .as_ref()
         .map_or(OnAbandon::Restart, |s| *s.get_ref());
     Ok((model, on_abandon))
+}
+
+/// Refuses the fields of other models that `model` does not take (its own are `own`).
+fn only(cx: &Ctx<'_>, p: &RawProcessing, model: &str, own: &[&str]) -> Result<(), ScenarioError> {
+    let span = |v: &Option<Spanned<f64>>| v.as_ref().map(|s| s.span());
+    let fields = [
+        ("mean", span(&p.mean)),
+        ("sigma", span(&p.sigma)),
+        ("low", span(&p.low)),
+        ("high", span(&p.high)),
+        ("p_high", span(&p.p_high)),
+        ("min", span(&p.min)),
+        ("max", span(&p.max)),
+        ("values", p.values.as_ref().map(|v| v.span())),
+    ];
+    for (name, at) in fields {
+        if !own.contains(&name) {
+            cx.unused(model, name, at)?;
+        }
+    }
+    Ok(())
+}
+
+/// A required field of `model`.
+fn field<'v>(
+    cx: &Ctx<'_>,
+    raw: &Spanned<RawProcessing>,
+    name: &str,
+    v: &'v Option<Spanned<f64>>,
+    model: &str,
+) -> Result<&'v Spanned<f64>, ScenarioError> {
+    v.as_ref().ok_or_else(|| {
+        cx.err(
+            Some(raw.span()),
+            format!("processing.{name} is required by model \"{model}\""),
+        )
+    })
+}
+
+fn lognormal(cx: &Ctx<'_>, raw: &Spanned<RawProcessing>) -> Result<ProcessingModel, ScenarioError> {
+    let p = raw.get_ref();
+    only(cx, p, "lognormal", &["mean", "sigma"])?;
+    let mean = cx.positive(
+        "processing.mean",
+        field(cx, raw, "mean", &p.mean, "lognormal")?,
+    )?;
+    let sigma_v = field(cx, raw, "sigma", &p.sigma, "lognormal")?;
+    let sigma = cx.non_negative("processing.sigma", sigma_v)?;
+    if sigma > MAX_SIGMA {
+        return Err(cx.err(
+            Some(sigma_v.span()),
+            format!("processing.sigma must be at most {MAX_SIGMA} (the log's standard deviation), got {sigma}"),
+        ));
+    }
+    Ok(ProcessingModel::Lognormal { mean, sigma })
+}
+
+/// Beyond this a log-normal's costs overflow to infinity for some draws.
+const MAX_SIGMA: f64 = 10.0;
+
+fn bimodal(cx: &Ctx<'_>, raw: &Spanned<RawProcessing>) -> Result<ProcessingModel, ScenarioError> {
+    let p = raw.get_ref();
+    only(cx, p, "bimodal", &["low", "high", "p_high"])?;
+    let low = cx.non_negative("processing.low", field(cx, raw, "low", &p.low, "bimodal")?)?;
+    let high_v = field(cx, raw, "high", &p.high, "bimodal")?;
+    let high = cx.non_negative("processing.high", high_v)?;
+    if high < low {
+        return Err(cx.err(
+            Some(high_v.span()),
+            format!("processing.high ({high}) is smaller than processing.low ({low})"),
+        ));
+    }
+    let p_v = field(cx, raw, "p_high", &p.p_high, "bimodal")?;
+    let p_high = *p_v.get_ref();
+    if !(0.0..=1.0).contains(&p_high) {
+        return Err(cx.err(
+            Some(p_v.span()),
+            format!("processing.p_high must be a probability from 0 to 1, got {p_high}"),
+        ));
+    }
+    Ok(ProcessingModel::Bimodal { low, high, p_high })
+}
+
+fn fixed(
+    cx: &Ctx<'_>,
+    raw: &Spanned<RawProcessing>,
+    n_targets: usize,
+) -> Result<ProcessingModel, ScenarioError> {
+    let p = raw.get_ref();
+    only(cx, p, "fixed", &["values"])?;
+    let values = p.values.as_ref().ok_or_else(|| {
+        cx.err(
+            Some(raw.span()),
+            "processing.values is required by model \"fixed\"",
+        )
+    })?;
+    if values.get_ref().len() != n_targets {
+        return Err(cx.err(
+            Some(values.span()),
+            format!(
+                "processing.values has {} entries but the scenario has {n_targets} targets: give one per target",
+                values.get_ref().len()
+            ),
+        ));
+    }
+    let values = values
+        .get_ref()
+        .iter()
+        .enumerate()
+        .map(|(i, v)| cx.non_negative(&format!("processing.values[{i}]"), v))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(ProcessingModel::Fixed { values })
 }
 
 #[cfg(test)]
@@ -854,6 +956,69 @@ max_time = 3600.0
         assert!(costs.iter().all(|&c| c >= 0.0 && c.is_finite()));
         let resume = EXAMPLE.replace("\"restart\"", "\"resume\"");
         assert_eq!(parse(&resume).unwrap().params.on_abandon, OnAbandon::Resume);
+    }
+
+    /// The log-normal and bimodal models: parsed, checked field by field, and drawn with the
+    /// mean they declare.
+    #[test]
+    fn lognormal_and_bimodal_costs() {
+        let model = |m: &str| {
+            EXAMPLE
+                .replace("points = [[5.0, 40.0], [12.0, 8.0]]", "random = 20000")
+                .replace("model = \"uniform\"\nmin = 0.0\nmax = 12.0", m)
+        };
+        let mean = |costs: &[f64]| costs.iter().sum::<f64>() / costs.len() as f64;
+        let ln = parse(&model("model = \"lognormal\"\nmean = 6.0\nsigma = 0.8")).unwrap();
+        assert_eq!(
+            ln.processing,
+            ProcessingModel::Lognormal {
+                mean: 6.0,
+                sigma: 0.8
+            }
+        );
+        let c = ln.draw_costs();
+        assert!(c.iter().all(|&x| x > 0.0 && x.is_finite()));
+        assert!((mean(&c) - 6.0).abs() < 0.2, "mean {}", mean(&c));
+        let bi = parse(&model(
+            "model = \"bimodal\"\nlow = 2.0\nhigh = 20.0\np_high = 0.25",
+        ))
+        .unwrap();
+        let c = bi.draw_costs();
+        assert!(c.iter().all(|&x| x == 2.0 || x == 20.0));
+        assert!((mean(&c) - 6.5).abs() < 0.3, "mean {}", mean(&c));
+        for (m, needle) in [
+            (
+                "model = \"lognormal\"\nmean = 6.0",
+                "processing.sigma is required",
+            ),
+            (
+                "model = \"lognormal\"\nmean = 6.0\nsigma = 11.0",
+                "at most 10",
+            ),
+            (
+                "model = \"lognormal\"\nmean = 6.0\nsigma = 1.0\nmin = 1.0",
+                "processing.min is not used",
+            ),
+            (
+                "model = \"bimodal\"\nlow = 2.0\nhigh = 1.0\np_high = 0.5",
+                "smaller than processing.low",
+            ),
+            (
+                "model = \"bimodal\"\nlow = 2.0\nhigh = 3.0\np_high = 1.5",
+                "probability",
+            ),
+            (
+                "model = \"bimodal\"\nlow = 2.0\nhigh = 3.0",
+                "processing.p_high is required",
+            ),
+            (
+                "model = \"uniform\"\nmin = 0.0\nmax = 12.0\nsigma = 1.0",
+                "processing.sigma is not used",
+            ),
+        ] {
+            let e = parse(&model(m)).unwrap_err();
+            assert!(e.message.contains(needle), "{m}: {e}");
+        }
     }
 
     #[test]

@@ -91,6 +91,11 @@ pub async fn run_role(args: WorldArgs) -> u8 {
     if !(args.rtf.is_finite() && args.rtf > 0.0) {
         return usage(format!("--rtf must be a positive number, got {}", args.rtf));
     }
+    if args.ros2.ros2
+        && let Err(e) = args.ros2.domain()
+    {
+        return usage(e);
+    }
     for w in scenario.bound_warnings() {
         protocol::say!("world-sim: {w}");
     }

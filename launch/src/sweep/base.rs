@@ -162,11 +162,20 @@ fn set(t: &mut Table, table: &str, key: &str, v: Value) {
 }
 
 /// The cost model's mean and the largest cost the priors declare, fuel units (an exponential
-/// model has no largest: its 99th percentile stands in).
+/// or log-normal model has no largest: its 99th percentile stands in).
 pub fn cost_bounds(model: &ProcessingModel) -> (f64, f64) {
     match model {
         ProcessingModel::Uniform { min, max } => ((min + max) / 2.0, *max),
         ProcessingModel::Exponential { mean } => (*mean, mean * 100f64.ln()),
+        // The 99th percentile: exp(mu + 2.326 sigma), mu = ln(mean) - sigma^2 / 2.
+        ProcessingModel::Lognormal { mean, sigma } => (
+            *mean,
+            (mean.ln() - sigma * sigma / 2.0 + 2.326 * sigma).exp(),
+        ),
+        ProcessingModel::Bimodal { low, high, p_high } => (
+            low + (high - low) * p_high,
+            if *p_high > 0.0 { *high } else { *low },
+        ),
         ProcessingModel::Fixed { values } => {
             let mean = values.iter().sum::<f64>() / values.len().max(1) as f64;
             (mean, values.iter().cloned().fold(0.0, f64::max))
