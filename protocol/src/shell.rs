@@ -258,10 +258,11 @@ where
     async fn join(&mut self, bus: &Bus, args: &AgentArgs) -> Result<SpecMsg, Stop> {
         let join = Duration::from_secs_f64(args.join_timeout);
         let spec = self.ask(bus, join).await?;
-        wait_matched(&[&self.cmd, &self.radio, &self.ack, &self.refusal], join)
-            .await
-            .map_err(infra)?;
         if let Err((code, reason)) = check_spec::<A>(&spec, args.net.mode) {
+            // Only the world need hear a refusal: the other agent may be gone already.
+            wait_matched(&[&self.refusal, &self.ack], join)
+                .await
+                .map_err(infra)?;
             // The world ends the mission with the reason at once instead of waiting for us.
             let refusal = Refusal {
                 reason: reason.clone(),
@@ -277,6 +278,9 @@ where
             }
             return Err((code, reason));
         }
+        wait_matched(&[&self.cmd, &self.radio, &self.ack, &self.refusal], join)
+            .await
+            .map_err(infra)?;
         Ok(spec)
     }
 
@@ -465,10 +469,12 @@ where
     let mut driver = AgentDriver::new(agent, &spec.faults, spec.dt, spec.mode);
     loop {
         tokio::select! {
+            // A re-sent spec first: it names the peer whose radio the frames behind it may be.
+            biased;
+            Some((_, s)) = io.spec.recv(io.peers.bound(Role::World)) => io.respec(&s, bus.instance),
             Some((_, obs)) = io.obs.recv(io.peers.bound(Role::World)) => driver.observation(obs),
             Some((h, m)) = io.peer_in.recv(io.peers.bound(A::PEER)) => driver.peer_message(h.seq, h.tick, m),
             Some((_, end)) = io.end.recv(io.peers.bound(Role::World)) => return Ok(io.finish(bus, end).await),
-            Some((_, s)) = io.spec.recv(io.peers.bound(Role::World)) => io.respec(&s, bus.instance),
             Some(c) = io.peers.next() => io.peer_change(c, spec.mode)?,
         }
         io.send(&mut driver, spec.dt).await?;
