@@ -468,9 +468,8 @@ where
     let agent = A::from_spec(&spec).map_err(|e| (exit::USAGE, e))?;
     let mut driver = AgentDriver::new(agent, &spec.faults, spec.dt, spec.mode);
     loop {
+        // Unbiased: an agent behind the world must still hear its peer between observations.
         tokio::select! {
-            // A re-sent spec first: it names the peer whose radio the frames behind it may be.
-            biased;
             Some((_, s)) = io.spec.recv(io.peers.bound(Role::World)) => io.respec(&s, bus.instance),
             Some((_, obs)) = io.obs.recv(io.peers.bound(Role::World)) => driver.observation(obs),
             Some((h, m)) = io.peer_in.recv(io.peers.bound(A::PEER)) => driver.peer_message(h.seq, h.tick, m),
