@@ -32,20 +32,54 @@ impl RosType {
     }
 }
 
-/// Dependencies of a definition, each behind MCAP's `ros2msg` separator line.
-macro_rules! deps {
-    ($($name:literal => $text:expr),* $(,)?) => {
-        concat!($("================================================================================\nMSG: ", $name, "\n", $text),*)
+/// A dependency's definition behind MCAP's `ros2msg` separator line, each written once.
+macro_rules! dep {
+    ($name:literal, $text:literal) => {
+        concat!(
+            "================================================================================\nMSG: ",
+            $name,
+            "\n",
+            $text
+        )
+    };
+    (time) => { dep!("builtin_interfaces/Time", "int32 sec\nuint32 nanosec\n") };
+    (duration) => { dep!("builtin_interfaces/Duration", "int32 sec\nuint32 nanosec\n") };
+    (header) => { dep!("std_msgs/Header", "builtin_interfaces/Time stamp\nstring frame_id\n") };
+    (pose_stamped) => { dep!("geometry_msgs/PoseStamped", "std_msgs/Header header\nPose pose\n") };
+    (pose) => { dep!("geometry_msgs/Pose", "Point position\nQuaternion orientation\n") };
+    (point) => { dep!("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n") };
+    (quaternion) => {
+        dep!("geometry_msgs/Quaternion", "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n")
+    };
+    (vector3) => { dep!("geometry_msgs/Vector3", "float64 x\nfloat64 y\nfloat64 z\n") };
+    (color) => { dep!("std_msgs/ColorRGBA", "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n") };
+    (compressed_image) => {
+        dep!("sensor_msgs/CompressedImage", "std_msgs/Header header\nstring format\nuint8[] data\n")
+    };
+    (uv) => { dep!("visualization_msgs/UVCoordinate", "float32 u\nfloat32 v\n") };
+    (mesh_file) => { dep!("visualization_msgs/MeshFile", "string filename\nuint8[] data\n") };
+    (marker) => {
+        dep!(
+            "visualization_msgs/Marker",
+            "int32 ARROW=0\nint32 CUBE=1\nint32 SPHERE=2\nint32 CYLINDER=3\nint32 LINE_STRIP=4\n\
+             int32 LINE_LIST=5\nint32 CUBE_LIST=6\nint32 SPHERE_LIST=7\nint32 POINTS=8\n\
+             int32 TEXT_VIEW_FACING=9\nint32 MESH_RESOURCE=10\nint32 TRIANGLE_LIST=11\n\
+             int32 ARROW_STRIP=12\nint32 ADD=0\nint32 MODIFY=0\nint32 DELETE=2\nint32 DELETEALL=3\n\
+             std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\n\
+             geometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\n\
+             builtin_interfaces/Duration lifetime\nbool frame_locked\n\
+             geometry_msgs/Point[] points\nstd_msgs/ColorRGBA[] colors\n\
+             string texture_resource\nsensor_msgs/CompressedImage texture\n\
+             UVCoordinate[] uv_coordinates\nstring text\nstring mesh_resource\n\
+             MeshFile mesh_file\nbool mesh_use_embedded_materials\n"
+        )
     };
 }
 
 pub const CLOCK: RosType = RosType {
     name: "rosgraph_msgs/msg/Clock",
     rihs01: "RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564",
-    definition: concat!(
-        "builtin_interfaces/Time clock\n",
-        deps!("builtin_interfaces/Time" => "int32 sec\nuint32 nanosec\n")
-    ),
+    definition: concat!("builtin_interfaces/Time clock\n", dep!(time)),
 };
 
 pub const POSE_STAMPED: RosType = RosType {
@@ -53,13 +87,11 @@ pub const POSE_STAMPED: RosType = RosType {
     rihs01: "RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8",
     definition: concat!(
         "std_msgs/Header header\nPose pose\n",
-        deps!(
-            "std_msgs/Header" => "builtin_interfaces/Time stamp\nstring frame_id\n",
-            "builtin_interfaces/Time" => "int32 sec\nuint32 nanosec\n",
-            "geometry_msgs/Pose" => "Point position\nQuaternion orientation\n",
-            "geometry_msgs/Point" => "float64 x\nfloat64 y\nfloat64 z\n",
-            "geometry_msgs/Quaternion" => "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
-        )
+        dep!(header),
+        dep!(time),
+        dep!(pose),
+        dep!(point),
+        dep!(quaternion)
     ),
 };
 
@@ -74,14 +106,12 @@ pub const PATH: RosType = RosType {
     rihs01: "RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b",
     definition: concat!(
         "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses\n",
-        deps!(
-            "std_msgs/Header" => "builtin_interfaces/Time stamp\nstring frame_id\n",
-            "builtin_interfaces/Time" => "int32 sec\nuint32 nanosec\n",
-            "geometry_msgs/PoseStamped" => "std_msgs/Header header\nPose pose\n",
-            "geometry_msgs/Pose" => "Point position\nQuaternion orientation\n",
-            "geometry_msgs/Point" => "float64 x\nfloat64 y\nfloat64 z\n",
-            "geometry_msgs/Quaternion" => "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
-        )
+        dep!(header),
+        dep!(time),
+        dep!(pose_stamped),
+        dep!(pose),
+        dep!(point),
+        dep!(quaternion)
     ),
 };
 
@@ -90,11 +120,9 @@ pub const POINT_STAMPED: RosType = RosType {
     rihs01: "RIHS01_4c0296af86e01e562e9e0405d138a01537247580076c58ea38d7923ac1045897",
     definition: concat!(
         "std_msgs/Header header\nPoint point\n",
-        deps!(
-            "std_msgs/Header" => "builtin_interfaces/Time stamp\nstring frame_id\n",
-            "builtin_interfaces/Time" => "int32 sec\nuint32 nanosec\n",
-            "geometry_msgs/Point" => "float64 x\nfloat64 y\nfloat64 z\n",
-        )
+        dep!(header),
+        dep!(time),
+        dep!(point)
     ),
 };
 
@@ -103,32 +131,18 @@ pub const MARKER_ARRAY: RosType = RosType {
     rihs01: "RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf",
     definition: concat!(
         "Marker[] markers\n",
-        deps!(
-            "visualization_msgs/Marker" => concat!(
-                "int32 ARROW=0\nint32 CUBE=1\nint32 SPHERE=2\nint32 CYLINDER=3\nint32 LINE_STRIP=4\n",
-                "int32 LINE_LIST=5\nint32 CUBE_LIST=6\nint32 SPHERE_LIST=7\nint32 POINTS=8\n",
-                "int32 TEXT_VIEW_FACING=9\nint32 MESH_RESOURCE=10\nint32 TRIANGLE_LIST=11\n",
-                "int32 ARROW_STRIP=12\nint32 ADD=0\nint32 MODIFY=0\nint32 DELETE=2\nint32 DELETEALL=3\n",
-                "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\n",
-                "geometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\n",
-                "builtin_interfaces/Duration lifetime\nbool frame_locked\n",
-                "geometry_msgs/Point[] points\nstd_msgs/ColorRGBA[] colors\n",
-                "string texture_resource\nsensor_msgs/CompressedImage texture\n",
-                "UVCoordinate[] uv_coordinates\nstring text\nstring mesh_resource\n",
-                "MeshFile mesh_file\nbool mesh_use_embedded_materials\n"
-            ),
-            "std_msgs/Header" => "builtin_interfaces/Time stamp\nstring frame_id\n",
-            "builtin_interfaces/Time" => "int32 sec\nuint32 nanosec\n",
-            "geometry_msgs/Pose" => "Point position\nQuaternion orientation\n",
-            "geometry_msgs/Point" => "float64 x\nfloat64 y\nfloat64 z\n",
-            "geometry_msgs/Quaternion" => "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
-            "geometry_msgs/Vector3" => "float64 x\nfloat64 y\nfloat64 z\n",
-            "std_msgs/ColorRGBA" => "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n",
-            "builtin_interfaces/Duration" => "int32 sec\nuint32 nanosec\n",
-            "sensor_msgs/CompressedImage" => "std_msgs/Header header\nstring format\nuint8[] data\n",
-            "visualization_msgs/UVCoordinate" => "float32 u\nfloat32 v\n",
-            "visualization_msgs/MeshFile" => "string filename\nuint8[] data\n",
-        )
+        dep!(marker),
+        dep!(header),
+        dep!(time),
+        dep!(pose),
+        dep!(point),
+        dep!(quaternion),
+        dep!(vector3),
+        dep!(color),
+        dep!(duration),
+        dep!(compressed_image),
+        dep!(uv),
+        dep!(mesh_file)
     ),
 };
 
@@ -180,25 +194,23 @@ impl Cdr {
     pub fn bool(&mut self, v: bool) -> &mut Self {
         self.u8(v as u8)
     }
-    pub fn i32(&mut self, v: i32) -> &mut Self {
-        self.align(4);
-        self.buf.extend_from_slice(&v.to_le_bytes());
+    /// A primitive's little-endian bytes, aligned to its size.
+    fn primitive<const N: usize>(&mut self, bytes: [u8; N]) -> &mut Self {
+        self.align(N);
+        self.buf.extend_from_slice(&bytes);
         self
+    }
+    pub fn i32(&mut self, v: i32) -> &mut Self {
+        self.primitive(v.to_le_bytes())
     }
     pub fn u32(&mut self, v: u32) -> &mut Self {
-        self.align(4);
-        self.buf.extend_from_slice(&v.to_le_bytes());
-        self
+        self.primitive(v.to_le_bytes())
     }
     pub fn f32(&mut self, v: f32) -> &mut Self {
-        self.align(4);
-        self.buf.extend_from_slice(&v.to_le_bytes());
-        self
+        self.primitive(v.to_le_bytes())
     }
     pub fn f64(&mut self, v: f64) -> &mut Self {
-        self.align(8);
-        self.buf.extend_from_slice(&v.to_le_bytes());
-        self
+        self.primitive(v.to_le_bytes())
     }
     pub fn string(&mut self, s: &str) -> &mut Self {
         self.u32(s.len() as u32 + 1);
