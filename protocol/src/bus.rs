@@ -222,11 +222,10 @@ impl Bus {
         let mission = self.mission.clone();
         let rejects = self.rejects.clone();
         let key_name = key.clone();
-        let rx_key = key.clone();
         let parts = Mutex::new(codec::Reassembly::default());
         let sub = self
             .session
-            .declare_subscriber(key)
+            .declare_subscriber(key.clone())
             .callback(move |sample| {
                 let bytes = sample.payload().to_bytes();
                 let whole = codec::decode_part(&bytes, &mission, sender)
@@ -251,13 +250,8 @@ impl Bus {
             rx,
             inbox: Inbox::default(),
             rejects: self.rejects.clone(),
-            key: rx_key,
+            key,
         })
-    }
-
-    /// Counts a frame the receiver turned down after decoding (one that does not name it).
-    pub fn reject(&self, key: &str, r: &Reject) {
-        reject(&self.rejects, key, r);
     }
 
     /// Declares this process alive (`alive/<role>`), for as long as the bus lives.
@@ -391,20 +385,21 @@ impl<T> Inlet<T> {
     /// The next frame from the process `bound` to the sender's role (`None`: the bus is gone).
     /// Cancel-safe: a frame is taken and judged without an await between.
     pub async fn recv(&mut self, bound: Option<u64>) -> Option<(Header, T)> {
-        loop {
-            let (h, m) = self.rx.recv().await?;
-            match self.inbox.admit(&h, bound) {
-                Ok(()) => return Some((h, m)),
-                Err(r) => reject(&self.rejects, &self.key, &r),
-            }
-        }
+        self.next(|inbox, h| inbox.admit(h, bound)).await
     }
 
     /// The next frame from any process, each one's numbers once (a key anyone may ask on).
     pub async fn recv_any(&mut self) -> Option<(Header, T)> {
+        self.next(Inbox::admit_any).await
+    }
+
+    async fn next(
+        &mut self,
+        admit: impl Fn(&mut Inbox, &Header) -> Result<(), Reject>,
+    ) -> Option<(Header, T)> {
         loop {
             let (h, m) = self.rx.recv().await?;
-            match self.inbox.admit_any(&h) {
+            match admit(&mut self.inbox, &h) {
                 Ok(()) => return Some((h, m)),
                 Err(r) => reject(&self.rejects, &self.key, &r),
             }
