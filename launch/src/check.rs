@@ -225,9 +225,8 @@ struct Walk {
     started_at: Option<f64>,
     /// Processing events since the last UAV state line (the mode may have changed between).
     changed: bool,
-    /// The last `refuel_done` and `refuel_start` (s).
+    /// The last `refuel_done` (s).
     refuel_done_at: Option<f64>,
-    refuel_start_at: Option<f64>,
     /// The exact per-tick rules too (`--strict`).
     strict: bool,
     processing: Option<usize>,
@@ -314,7 +313,6 @@ impl Walk {
             started_at: None,
             changed: false,
             refuel_done_at: None,
-            refuel_start_at: None,
             strict,
             spec,
             uav: None,
@@ -441,10 +439,9 @@ impl Walk {
                 format!("t={at}: the UAV landed without a refuel_start (away from the UGV)"),
             );
         }
-        let refuelled = self
-            .refuel_start_at
-            .is_some_and(|rs| rs > prev.t + TOL && rs <= now.t + TOL);
-        if prev.mode != UavMode::Landed && now.mode == UavMode::Landed && !refuelled {
+        // A refuel_start since the line before (a flying one: `landed_at` was cleared there).
+        let on_ugv = self.landed_at.is_some();
+        if prev.mode != UavMode::Landed && now.mode == UavMode::Landed && !on_ugv {
             self.touchdown = Some(now.t);
         }
     }
@@ -769,7 +766,6 @@ impl Walk {
         self.landed_at = Some(t);
         self.refuelled = false;
         self.touchdown = None;
-        self.refuel_start_at = Some(t);
     }
 
     fn refuel_done(&mut self, t: f64, r: &mut Report) {
