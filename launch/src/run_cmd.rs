@@ -246,18 +246,7 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     // here too, before any process starts: the same drivers, built once in-process.
     crate::engine::Lockstep::new(&scenario, &mut world_sim::NullSink)
         .map_err(|e| CliError::Input(format!("{}: {e}", args.scenario.display())))?;
-    if !(args.rtf.is_finite() && args.rtf > 0.0) {
-        return Err(CliError::Input(format!(
-            "--rtf must be a positive number, got {}",
-            args.rtf
-        )));
-    }
-    if !(args.join_timeout.is_finite() && args.join_timeout > 0.0) {
-        return Err(CliError::Input(format!(
-            "--join-timeout must be a positive number of seconds, got {}",
-            args.join_timeout
-        )));
-    }
+    // --rtf and --join-timeout are range-checked by their flags' parsers.
     let script = parse_script(args)?;
     let drawn = crate::drawn::Drawn::new(args.events.as_deref(), &args.draw);
     drawn.check(&args.scenario)?;

@@ -70,7 +70,8 @@ struct Out {
 pub struct Ros2Bus {
     session: zenoh::Session,
     outs: Vec<Out>,
-    _tokens: Vec<zenoh::liveliness::LivelinessToken>,
+    /// Held for as long as the node is in the graph.
+    tokens: Vec<zenoh::liveliness::LivelinessToken>,
     translator: Translator,
     pending: Vec<(Topic, Vec<u8>)>,
 }
@@ -123,7 +124,7 @@ impl Ros2Bus {
         Ok(Self {
             session,
             outs,
-            _tokens: tokens,
+            tokens,
             translator: Translator::default(),
             pending: Vec::new(),
         })
@@ -158,7 +159,7 @@ impl Ros2Bus {
     /// Closes the session (at most a second).
     pub async fn close(self) {
         drop(self.outs);
-        drop(self._tokens);
+        drop(self.tokens);
         let _ = tokio::time::timeout(std::time::Duration::from_secs(1), self.session.close()).await;
     }
 }

@@ -78,8 +78,13 @@ struct Silence {
     grace: u64,
     /// The shell's wall-clock floor, in ticks.
     floor: u64,
-    /// The longer of the two.
-    limit: u64,
+}
+
+impl Silence {
+    /// Ticks owed that make an agent silent: the longer of the two.
+    fn limit(self) -> u64 {
+        self.grace.max(self.floor)
+    }
 }
 
 impl WorldDriver {
@@ -154,11 +159,7 @@ impl WorldDriver {
         let dt = self.world.clock().dt;
         let grace = planner_core::ticks_covering(self.spec.spec.comms.max_delay, dt) + 2;
         let floor = planner_core::ticks_covering(floor, dt);
-        self.silence = Some(Silence {
-            grace,
-            floor,
-            limit: grace.max(floor),
-        });
+        self.silence = Some(Silence { grace, floor });
     }
 
     /// The next tick is due: hands out both observations and notes which commands to wait for.
@@ -386,7 +387,7 @@ impl WorldDriver {
             ))
         } else {
             (0..2)
-                .find(|&i| self.missed[i] >= silence.limit)
+                .find(|&i| self.missed[i] >= silence.limit())
                 .map(|i| {
                     (roles[i], format!(
                         "the {} was silent for {} ticks ({:.2} s sim) while the UAV flew; silent means the longer of comms.max_delay plus two ticks ({}) and the world's wall-clock floor ({})",

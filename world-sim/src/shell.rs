@@ -88,9 +88,6 @@ pub async fn run_role(args: WorldArgs) -> u8 {
     {
         return usage(e);
     }
-    if !(args.rtf.is_finite() && args.rtf > 0.0) {
-        return usage(format!("--rtf must be a positive number, got {}", args.rtf));
-    }
     if args.ros2.ros2
         && let Err(e) = args.ros2.domain()
     {
