@@ -317,3 +317,18 @@ pub fn python_has(modules: &str, require: &str, pip: &str) -> bool {
     }
     ok
 }
+
+/// The header of a frame a test forges or throws at a mission: this protocol version, `sender`,
+/// process 1, the first sequence number, tick 0 (change what the test is about).
+pub fn forged_header(mission: &str, sender: protocol::Role) -> protocol::codec::Header {
+    protocol::codec::Header {
+        version: protocol::codec::PROTOCOL_VERSION,
+        mission: mission.to_string(),
+        sender,
+        instance: 1,
+        seq: 1,
+        tick: 0,
+        sim_time: 0.0,
+        part: None,
+    }
+}

@@ -222,13 +222,7 @@ fn bad_frames(mission: &str) -> Vec<(&'static str, String, Vec<u8>)> {
     use protocol::codec::{Header, PROTOCOL_VERSION, encode};
     let header = |version, mission: &str, sender| Header {
         version,
-        mission: mission.to_string(),
-        sender,
-        instance: 1,
-        seq: 1,
-        tick: 0,
-        sim_time: 0.0,
-        part: None,
+        ..tests::forged_header(mission, sender)
     };
     let ack = protocol::wire::Ack {
         rejected: Default::default(),
@@ -276,17 +270,11 @@ fn bad_frames(mission: &str) -> Vec<(&'static str, String, Vec<u8>)> {
     v
 }
 
-#[test]
-fn garbage_on_the_mission_keys_is_counted_and_changes_nothing() {
-    let _serial = serial();
-    let mission = format!("bad-{}", std::process::id());
-    let sc = scenario("bad", "random = 60");
-    let log = out_dir!("network").join("bad.jsonl");
-    let injector = Host::local();
-    let rt = runtime();
-    let session = rt.block_on(plain_session(&injector.endpoint, &[]));
+/// A lockstep mission of `sc` (seed 3, its log to `log`) whose world also connects to the
+/// test's own session at `injector`.
+fn injected(sc: &Path, log: &Path, mission: &str, injector: &Host) -> Mission {
     let (w, a, g) = (Host::local(), Host::local(), Host::local());
-    let m = start_mission(
+    start_mission(
         bin!(),
         sc.to_str().unwrap(),
         &[
@@ -297,9 +285,21 @@ fn garbage_on_the_mission_keys_is_counted_and_changes_nothing() {
             s("--connect"),
             injector.endpoint.clone(),
         ],
-        &common(&mission, "lockstep"),
+        &common(mission, "lockstep"),
         [&w, &a, &g],
-    );
+    )
+}
+
+#[test]
+fn garbage_on_the_mission_keys_is_counted_and_changes_nothing() {
+    let _serial = serial();
+    let mission = format!("bad-{}", std::process::id());
+    let sc = scenario("bad", "random = 60");
+    let log = out_dir!("network").join("bad.jsonl");
+    let injector = Host::local();
+    let rt = runtime();
+    let session = rt.block_on(plain_session(&injector.endpoint, &[]));
+    let m = injected(&sc, &log, &mission, &injector);
     // Throw every bad frame at the keys while the mission runs.
     let frames = bad_frames(&mission);
     let Mission {
@@ -541,23 +541,7 @@ fn replayed_forged_and_mute_frames_change_nothing() {
     let injector = Host::local();
     let rt = runtime();
     let session = rt.block_on(plain_session(&injector.endpoint, &[]));
-    let run = |log: &Path| {
-        let (w, a, g) = (Host::local(), Host::local(), Host::local());
-        start_mission(
-            bin!(),
-            sc.to_str().unwrap(),
-            &[
-                s("--seed"),
-                s("3"),
-                s("--events"),
-                s(log.to_str().unwrap()),
-                s("--connect"),
-                injector.endpoint.clone(),
-            ],
-            &common(&mission, "lockstep"),
-            [&w, &a, &g],
-        )
-    };
+    let run = |log: &Path| injected(&sc, log, &mission, &injector);
     // A first run of this mission id, every frame captured.
     let (old, sub) = rt.block_on(capture(&session, &mission, 100_000));
     let outs =
@@ -587,14 +571,11 @@ fn replayed_forged_and_mute_frames_change_nothing() {
     } = run(&log);
     let forged_end = |seq| {
         let header = protocol::codec::Header {
-            version: protocol::codec::PROTOCOL_VERSION,
-            mission: mission.clone(),
-            sender: protocol::Role::World,
             instance: 0x5eed,
             seq,
             tick: 1,
             sim_time: 0.1,
-            part: None,
+            ..tests::forged_header(&mission, protocol::Role::World)
         };
         let end = protocol::wire::End {
             status: "completed".into(),

@@ -126,17 +126,7 @@ async fn intrude(
             Some("ugv") => protocol::Role::Ugv,
             _ => protocol::Role::World,
         };
-        let header = protocol::codec::Header {
-            version: protocol::codec::PROTOCOL_VERSION,
-            mission: mission.to_string(),
-            sender,
-            instance: 1,
-            seq: 1,
-            tick: 0,
-            sim_time: 0.0,
-            part: None,
-        };
-        protocol::codec::encode(&header, &b"forged".to_vec())
+        protocol::codec::encode(&tests::forged_header(mission, sender), &b"forged".to_vec())
     };
     let frames: Vec<(String, Vec<u8>)> = forge
         .iter()
