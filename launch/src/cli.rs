@@ -214,9 +214,17 @@ pub struct SweepArgs {
     /// Largest processing cost as a fraction of the tank [default: 0.25].
     #[arg(long, conflicts_with = "merge")]
     pub cost_scale: Option<String>,
+    /// Hidden cost models, comma-separated: uniform, exponential, lognormal, bimodal, each
+    /// with the uniform model's mean at the cost scale (docs/sweep.md) [default: uniform].
+    #[arg(long, conflicts_with = "merge")]
+    pub cost_model: Option<String>,
     /// Missions per cell [default: 10].
     #[arg(long, conflicts_with = "merge")]
     pub seeds: Option<u32>,
+    /// The first mission's seed index in each cell: a study with --seed-offset 10 --seeds 10
+    /// flies missions 10..19, none of those of the default 0..9 [default: 0].
+    #[arg(long, value_name = "K", conflicts_with = "merge")]
+    pub seed_offset: Option<u32>,
     /// Policies, comma-separated [default: paper,offline,reserve,clairvoyant,tether].
     #[arg(long, conflicts_with = "merge")]
     pub policy: Option<String>,
@@ -235,8 +243,12 @@ pub struct SweepArgs {
     pub dt: Option<f64>,
     /// The declared priors (planner.expected_cost, planner.reserve_per_target) as a multiple
     /// of the true mean and maximum cost [default: 1].
-    #[arg(long, conflicts_with = "merge")]
+    #[arg(long, conflicts_with_all = ["merge", "prior"])]
     pub prior_bias: Option<f64>,
+    /// `none`: declare no prior at all (no planner.expected_cost or planner.reserve_per_target,
+    /// as in a user's own scenario; with --scenario the file's are removed).
+    #[arg(long, value_name = "none", value_parser = ["none"], conflicts_with = "merge")]
+    pub prior: Option<String>,
     /// Output folder.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,

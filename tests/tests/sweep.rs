@@ -416,6 +416,128 @@ fn each_row_is_what_tether_sim_gives() {
     }
 }
 
+/// The cost-model axis, `--prior none` and `--seed-offset`: uniform rows keep the missions of a
+/// study without the axis, the other models fly other missions with the same mean, a study
+/// without a prior writes scenarios without one, and an offset study flies the later seeds.
+#[test]
+fn cost_models_no_prior_and_seed_offsets_fly_the_missions_they_name() {
+    let plain = dir("models_plain");
+    let mixed = dir("models_mixed");
+    let scen = dir("models_scenarios");
+    let policy = ["--policy", "paper,tether"];
+    sweep(&plain, &policy);
+    sweep(
+        &mixed,
+        &[
+            &policy[..],
+            &[
+                "--cost-model",
+                "uniform,exponential,lognormal,bimodal",
+                "--prior",
+                "none",
+                "--seed-offset",
+                "1",
+                "--write-scenarios",
+                scen.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
+    let study = std::fs::read_to_string(mixed.join("study.json")).unwrap();
+    for want in [
+        "--cost-model uniform,exponential,lognormal,bimodal",
+        "--seed-offset 1",
+        "--prior none",
+    ] {
+        assert!(study.contains(want), "{study}");
+    }
+    let plain_rows = csv_rows(&plain.join("runs.csv"));
+    let rows = csv_rows(&mixed.join("runs.csv"));
+    assert_eq!(
+        rows.len(),
+        4 * plain_rows.len(),
+        "four models, three seeds each"
+    );
+    let header = std::fs::read_to_string(mixed.join("runs.csv")).unwrap();
+    assert!(
+        header
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with(",skipped,cost_model")
+    );
+    let key = |r: &HashMap<String, String>| {
+        ["targets", "capacity", "ratio", "seed_index", "policy"].map(|k| r[k].clone())
+    };
+    let plain_by: HashMap<_, _> = plain_rows.iter().map(|r| (key(r), r)).collect();
+    let mut seen_models = std::collections::BTreeSet::new();
+    let mut shared = 0;
+    for r in &rows {
+        seen_models.insert(r["cost_model"].clone());
+        assert_ne!(r["seed_index"], "0", "--seed-offset 1 starts at index 1");
+        // Indices 1 and 2 are in both studies, 3 only in the offset one.
+        let Some(p) = plain_by.get(&key(r)) else {
+            assert_eq!(r["seed_index"], "3");
+            continue;
+        };
+        if r["cost_model"] == "uniform" {
+            // The same mission as the plain study's, flown without a prior.
+            assert_eq!(p["seed"], r["seed"]);
+            assert_eq!(p["cost_model"], "uniform");
+            shared += 1;
+        } else {
+            assert_ne!(
+                p["seed"], r["seed"],
+                "{} flies its own missions",
+                r["cost_model"]
+            );
+        }
+    }
+    assert_eq!(shared, plain_rows.len() * 2 / 3);
+    assert_eq!(seen_models.len(), 4, "{seen_models:?}");
+    // The files name their model and declare no prior; the mean is the uniform model's.
+    let file = scen.join("t5-c50-r0.2-s0.25-bimodal-1.toml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(text.contains("model = \"bimodal\""), "{text}");
+    assert!(text.contains("p_high = 0.5"), "{text}");
+    assert!(
+        !text.contains("expected_cost") && !text.contains("reserve_per_target"),
+        "{text}"
+    );
+    for model in ["exponential", "lognormal"] {
+        let f = scen.join(format!("t25-c200-r1-s0.25-{model}-2.toml"));
+        let text = std::fs::read_to_string(&f).unwrap();
+        // The uniform model's mean at scale 0.25 and capacity 200: (50/6 + 50) / 2.
+        assert!(
+            text.contains("mean = 29.166666666666664"),
+            "{model}: {text}"
+        );
+    }
+    // A bimodal row is what tether sim gives for its file.
+    let r = rows
+        .iter()
+        .find(|r| r["cost_model"] == "bimodal" && r["policy"] == "tether")
+        .unwrap();
+    let file = scen.join(format!(
+        "t{}-c{}-r{}-s{}-bimodal-{}.toml",
+        r["targets"], r["capacity"], r["ratio"], r["cost_scale"], r["seed_index"]
+    ));
+    let o = tether!(&["sim", file.to_str().unwrap(), "--policy", "tether"]);
+    let s: serde_json::Value = serde_json::from_str(stdout(&o).lines().last().unwrap()).unwrap();
+    assert_eq!(s["ticks"].to_string(), r["ticks"]);
+    assert_eq!(s["status"], r["status"].as_str());
+    let summary = std::fs::read_to_string(mixed.join("summary.csv")).unwrap();
+    assert!(
+        summary
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with(",baseline,cost_model")
+    );
+    let paired = std::fs::read_to_string(mixed.join("paired.csv")).unwrap();
+    assert!(paired.contains("tether,cost_model,lognormal,"), "{paired}");
+}
+
 #[test]
 fn bad_flags_are_usage_errors_naming_the_flag() {
     for (args, says) in [
@@ -428,6 +550,27 @@ fn bad_flags_are_usage_errors_naming_the_flag() {
         (vec!["sweep", "--shard", "4/3"], "--shard"),
         (vec!["sweep", "--shard", "slurm"], "SLURM_ARRAY_TASK_ID"),
         (vec!["sweep", "--dt", "0"], "--dt"),
+        (vec!["sweep", "--cost-model", "gaussian"], "--cost-model"),
+        (vec!["sweep", "--cost-model", "uniform,uniform"], "twice"),
+        (vec!["sweep", "--prior", "some"], "--prior"),
+        (
+            vec!["sweep", "--prior", "none", "--prior-bias", "2"],
+            "--prior",
+        ),
+        (
+            vec!["sweep", "--seed-offset", "4294967295", "--seeds", "2"],
+            "--seed-offset",
+        ),
+        (
+            vec![
+                "sweep",
+                "--scenario",
+                "scenarios/paper.toml",
+                "--cost-model",
+                "bimodal",
+            ],
+            "--cost-scale",
+        ),
     ] {
         let o = tether!(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");

@@ -7,7 +7,7 @@
 //! that the study does not vary (targets listed by hand, faults, comms, the UGV's heading)
 //! stays as written, and `--write-scenarios` writes files a user can read next to their own.
 
-use super::grid::{Cell, Fixed};
+use super::grid::{Cell, Fixed, Prior};
 use planner_core::Policy;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
@@ -67,6 +67,7 @@ impl FileBase {
             ratio: p.ugv.speed / p.uav.speed,
             // The file's own cost model has no scale: NaN in runs.csv, `null` in study.json.
             cost_scale: f64::NAN,
+            cost_model: super::grid::CostModel::File,
         }
     }
 
@@ -100,14 +101,10 @@ impl FileBase {
             set(&mut t, "ugv", "speed", Value::Float(speed));
         }
         let model = if g.cost_scale {
-            let (min, max) = super::scenario::uniform_costs(cell);
-            let mut p = Table::new();
-            p.insert("model".into(), "uniform".into());
-            p.insert("min".into(), Value::Float(min));
-            p.insert("max".into(), Value::Float(max));
-            p.insert("on_abandon".into(), s.params.on_abandon.as_str().into());
+            let model = super::scenario::processing_model(cell);
+            let p = super::scenario::processing_table(&model, s.params.on_abandon.as_str());
             t.insert("processing".into(), Value::Table(p));
-            ProcessingModel::Uniform { min, max }
+            model
         } else {
             s.processing.clone()
         };
@@ -130,10 +127,13 @@ impl FileBase {
             set(&mut t, "sim", "max_time", Value::Float(time));
         }
         set(&mut t, "planner", "policy", policy.as_str().into());
-        let priors = fixed.prior_bias.map(|bias| {
-            let (mean, max) = cost_bounds(&model);
-            (bias * mean, bias * max)
-        });
+        let priors = super::scenario::declared_priors(&model, fixed.prior);
+        if fixed.prior == Prior::None {
+            if let Some(Value::Table(planner)) = t.get_mut("planner") {
+                planner.remove("expected_cost");
+                planner.remove("reserve_per_target");
+            }
+        }
         let expected = g.expected_cost.or(priors.map(|p| p.0));
         let reserve = g.reserve_per_target.or(priors.map(|p| p.1));
         if let Some(c) = expected {

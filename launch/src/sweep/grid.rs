@@ -1,7 +1,7 @@
 //! The study's grid: axes parsed from the command line, the missions they span, the seed of
 //! each mission, and the share of runs a shard takes.
 //!
-//! A mission is a cell (targets, capacity, ratio, cost scale) and a seed index; a run is a
+//! A mission is a cell (targets, capacity, ratio, cost scale, cost model) and a seed index; a run is a
 //! mission flown with one policy. The scenario seed comes from the cell and the seed index
 //! only, never from the policy, so every policy flies the same missions and differences are
 //! paired. Runs are numbered in one fixed order, which is what makes shards, merges and any
@@ -20,6 +20,78 @@ pub struct Cell {
     pub ratio: f64,
     /// The largest processing cost as a fraction of the tank.
     pub cost_scale: f64,
+    pub cost_model: CostModel,
+}
+
+/// The hidden cost model of a study's missions (`--cost-model`); every model has the uniform
+/// model's mean at the same cost scale (`scenario::processing_model`, docs/sweep.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum CostModel {
+    Uniform,
+    Exponential,
+    Lognormal,
+    Bimodal,
+    /// A `--scenario` study's own `[processing]`, kept as the file has it (no cost scale).
+    File,
+}
+
+impl CostModel {
+    pub const ALL: [CostModel; 4] = [
+        CostModel::Uniform,
+        CostModel::Exponential,
+        CostModel::Lognormal,
+        CostModel::Bimodal,
+    ];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CostModel::Uniform => "uniform",
+            CostModel::Exponential => "exponential",
+            CostModel::Lognormal => "lognormal",
+            CostModel::Bimodal => "bimodal",
+            CostModel::File => "file",
+        }
+    }
+
+    /// The word a mission's seed mixes in: none for `uniform`, so the studies flown before
+    /// the axis existed keep their missions.
+    fn seed_word(self) -> Option<u64> {
+        match self {
+            CostModel::Uniform | CostModel::File => None,
+            m => Some(0xc057_0000 + m as u64),
+        }
+    }
+}
+
+impl std::fmt::Display for CostModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for CostModel {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        CostModel::ALL
+            .into_iter()
+            .chain([CostModel::File])
+            .find(|m| m.as_str() == s)
+            .ok_or_else(|| {
+                format!("unknown cost model {s:?} (uniform, exponential, lognormal or bimodal)")
+            })
+    }
+}
+
+/// The declared priors of a study's missions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Prior {
+    /// `planner.expected_cost` and `planner.reserve_per_target` at this multiple of the cost
+    /// model's mean and largest cost (`--prior-bias`; 1 is an operator who knows the model).
+    Bias(f64),
+    /// The base file's own `[planner]` priors (a `--scenario` study without a prior flag).
+    File,
+    /// No prior declared (`--prior none`): as a user's own scenario without them.
+    None,
 }
 
 /// Parameters every mission of a study shares.
@@ -29,10 +101,8 @@ pub struct Fixed {
     pub area: f64,
     /// s per tick.
     pub dt: f64,
-    /// The declared priors (expected cost, reserve) as a multiple of the true figures: 1 is an
-    /// operator who knows the cost model, 0.5 one who expects half of it. `None` (a user's
-    /// scenario as the base, no `--prior-bias`): the file's own `[planner]` priors.
-    pub prior_bias: Option<f64>,
+    /// The declared priors (expected cost, reserve).
+    pub prior: Prior,
     /// The base file's `seed`, mixed into every mission's seed (`None` for the built-in square).
     pub base_seed: Option<u64>,
 }
@@ -44,7 +114,11 @@ pub struct Grid {
     pub capacity: Vec<f64>,
     pub ratio: Vec<f64>,
     pub cost_scale: Vec<f64>,
+    pub cost_model: Vec<CostModel>,
     pub seeds: u32,
+    /// The first seed index (`--seed-offset`): missions `seed_offset..seed_offset + seeds` of
+    /// each cell, so a tuning grid and a reported one can share no mission.
+    pub seed_offset: u32,
     pub policies: Vec<Policy>,
     /// The policy the others are paired against (one of `policies`).
     pub baseline: Policy,
@@ -72,17 +146,25 @@ impl Grid {
             for &capacity in &self.capacity {
                 for &ratio in &self.ratio {
                     for &cost_scale in &self.cost_scale {
-                        out.push(Cell {
-                            targets,
-                            capacity,
-                            ratio,
-                            cost_scale,
-                        });
+                        for &cost_model in &self.cost_model {
+                            out.push(Cell {
+                                targets,
+                                capacity,
+                                ratio,
+                                cost_scale,
+                                cost_model,
+                            });
+                        }
                     }
                 }
             }
         }
         out
+    }
+
+    /// The seed indices of every cell's missions.
+    pub fn seed_indices(&self) -> std::ops::Range<u32> {
+        self.seed_offset..self.seed_offset.saturating_add(self.seeds)
     }
 
     pub fn missions(&self) -> usize {
@@ -93,7 +175,7 @@ impl Grid {
     pub fn runs(&self) -> Vec<RunSpec> {
         let mut out = Vec::with_capacity(self.missions() * self.policies.len());
         for cell in self.cells() {
-            for seed_index in 0..self.seeds {
+            for seed_index in self.seed_indices() {
                 let seed = mission_seed(&cell, &self.fixed, seed_index);
                 for &policy in &self.policies {
                     out.push(RunSpec {
@@ -119,9 +201,9 @@ pub fn default_baseline(policies: &[Policy]) -> Policy {
     }
 }
 
-/// The scenario seed of a mission: a hash of the cell, the area, the base file's seed (if any)
-/// and the seed index — never the policy, the tick or the priors, so studies that vary only
-/// those fly the same missions.
+/// The scenario seed of a mission: a hash of the cell (its cost model only when not
+/// `uniform`), the area, the base file's seed (if any) and the seed index — never the policy,
+/// the tick or the priors, so studies that vary only those fly the same missions.
 pub fn mission_seed(cell: &Cell, fixed: &Fixed, seed_index: u32) -> u64 {
     let mut h = SplitMix64::new(0x7e7e_5eed);
     let words = [
@@ -133,6 +215,7 @@ pub fn mission_seed(cell: &Cell, fixed: &Fixed, seed_index: u32) -> u64 {
     ];
     for word in words
         .into_iter()
+        .chain(cell.cost_model.seed_word())
         .chain(fixed.base_seed)
         .chain([seed_index as u64])
     {
@@ -273,6 +356,22 @@ fn round9(x: f64) -> f64 {
     (x * 1e9).round() / 1e9
 }
 
+/// Parses a comma-separated list of cost models.
+pub fn parse_cost_models(text: &str) -> Result<Vec<CostModel>, String> {
+    let mut out = Vec::new();
+    for m in text.split(',') {
+        let m: CostModel = m.trim().parse().map_err(|e| format!("--cost-model: {e}"))?;
+        if m == CostModel::File {
+            return Err("--cost-model: \"file\" is a --scenario study's own model, which is what an absent --cost-scale flies".into());
+        }
+        if out.contains(&m) {
+            return Err(format!("--cost-model: {m} appears twice"));
+        }
+        out.push(m);
+    }
+    Ok(out)
+}
+
 /// Parses a comma-separated policy list.
 pub fn parse_policies(text: &str) -> Result<Vec<Policy>, String> {
     let mut out = Vec::new();
@@ -306,6 +405,45 @@ mod tests {
         }
     }
 
+    /// `mission_seed` of targets 10, capacity 50, ratio 0.5, scale 0.25, area 50, index 0, as the
+    /// studies before `--cost-model` computed it.
+    const PINNED_T10_C50_R05: u64 = 1_865_656_978_443_830_231;
+
+    #[test]
+    fn cost_models_and_offsets_pick_other_missions() {
+        let cell = |cost_model| Cell {
+            targets: 10,
+            capacity: 50.0,
+            ratio: 0.5,
+            cost_scale: 0.25,
+            cost_model,
+        };
+        let fixed = Fixed {
+            area: 50.0,
+            dt: 0.1,
+            prior: Prior::None,
+            base_seed: None,
+        };
+        let seeds: Vec<u64> = CostModel::ALL
+            .iter()
+            .map(|&m| mission_seed(&cell(m), &fixed, 0))
+            .collect();
+        assert_eq!(seeds[0], PINNED_T10_C50_R05);
+        for (i, a) in seeds.iter().enumerate() {
+            assert!(seeds[i + 1..].iter().all(|b| b != a), "{seeds:?}");
+        }
+        assert_eq!(
+            parse_cost_models("bimodal, uniform").unwrap(),
+            [CostModel::Bimodal, CostModel::Uniform]
+        );
+        assert!(parse_cost_models("uniform,uniform").is_err());
+        assert!(
+            parse_cost_models("gaussian")
+                .unwrap_err()
+                .contains("gaussian")
+        );
+    }
+
     #[test]
     fn shards_partition_the_runs() {
         let g = Grid {
@@ -313,13 +451,15 @@ mod tests {
             capacity: vec![50.0],
             ratio: vec![0.5, 1.0],
             cost_scale: vec![0.25],
+            cost_model: vec![CostModel::Uniform],
             seeds: 3,
+            seed_offset: 0,
             policies: vec![Policy::Paper, Policy::Tether],
             baseline: Policy::Paper,
             fixed: Fixed {
                 area: 50.0,
                 dt: 0.1,
-                prior_bias: Some(1.0),
+                prior: Prior::Bias(1.0),
                 base_seed: None,
             },
             base: None,
@@ -333,6 +473,8 @@ mod tests {
         // Policies share a mission's seed; missions do not share seeds.
         assert_eq!(runs[0].seed, runs[1].seed);
         assert_ne!(runs[0].seed, runs[2].seed);
+        // The missions of the study before the cost-model axis existed keep their seeds.
+        assert_eq!(runs[0].seed, PINNED_T10_C50_R05);
         assert!(Shard::parse("0/3").is_err() && Shard::parse("4/3").is_err());
         assert_eq!(Shard::parse("2/3"), Ok(Shard { k: 2, n: 3 }));
     }

@@ -19,7 +19,8 @@ use base::FileBase;
 pub use base::Given;
 use checkpoint::Checkpoint;
 use grid::{
-    Fixed, Grid, RunSpec, Shard, default_baseline, mission_seed, parse_axis, parse_policies,
+    CostModel, Fixed, Grid, Prior, RunSpec, Shard, default_baseline, mission_seed, parse_axis,
+    parse_cost_models, parse_policies,
 };
 use record::Record;
 use scenario::mission_toml;
@@ -225,10 +226,11 @@ pub fn grid_with_priors(
         }
         None => None,
     };
-    let prior_bias = match (args.prior_bias, &base) {
-        (Some(b), _) => Some(b),
-        (None, Some(_)) => None,
-        (None, None) => Some(1.0),
+    let prior = match (args.prior_bias, args.prior.is_some(), &base) {
+        (Some(b), _, _) => Prior::Bias(b),
+        (None, true, _) => Prior::None,
+        (None, false, Some(_)) => Prior::File,
+        (None, false, None) => Prior::Bias(1.0),
     };
     let (area, dt, base_seed) = match &base {
         Some(b) => (
@@ -241,7 +243,7 @@ pub fn grid_with_priors(
     let fixed = Fixed {
         area,
         dt,
-        prior_bias,
+        prior,
         base_seed,
     };
     check_fixed(&fixed)?;
@@ -268,7 +270,9 @@ pub fn grid_with_priors(
 }
 
 fn check_fixed(f: &Fixed) -> Result<(), String> {
-    if let Some(b) = f.prior_bias.filter(|b| !(b.is_finite() && *b >= 0.0)) {
+    if let Prior::Bias(b) = f.prior
+        && !(b.is_finite() && b >= 0.0)
+    {
         return Err(format!(
             "--prior-bias must be a non-negative factor, got {b}"
         ));
@@ -340,11 +344,32 @@ fn grid_with(
     if let Some(v) = cost_scale.iter().find(|v| **v < 0.0) {
         return Err(format!("--cost-scale: {v} must not be negative"));
     }
+    let cost_model = match (&args.cost_model, &base) {
+        (Some(_), Some(_)) if args.cost_scale.is_none() => {
+            return Err(
+                "--cost-model: with --scenario a cost model needs --cost-scale (the file's own \
+                 model has no scale to keep the mean of)"
+                    .into(),
+            );
+        }
+        (Some(text), _) => parse_cost_models(text)?,
+        (None, Some(_)) if args.cost_scale.is_none() => vec![CostModel::File],
+        (None, _) => vec![CostModel::Uniform],
+    };
+    let seed_offset = args.seed_offset.unwrap_or(0);
+    if seed_offset.checked_add(seeds).is_none() {
+        return Err(format!(
+            "--seed-offset {seed_offset} with --seeds {seeds} runs past the last seed index {}",
+            u32::MAX
+        ));
+    }
     Ok(Grid {
         targets,
         capacity,
         ratio,
         cost_scale,
+        cost_model,
+        seed_offset,
         baseline: default_baseline(&policies),
         seeds,
         policies,
@@ -431,16 +456,18 @@ pub fn canonical_command(g: &Grid) -> String {
     };
     let Some(base) = &g.base else {
         return format!(
-            "tether sweep --targets {} --capacity {} --ratio {} --cost-scale {} --seeds {} --policy {}{baseline} --area {} --dt {} --prior-bias {}",
+            "tether sweep --targets {} --capacity {} --ratio {} --cost-scale {}{} --seeds {}{} --policy {}{baseline} --area {} --dt {}{}",
             axis_text(&targets),
             axis_text(&g.capacity),
             axis_text(&g.ratio),
             axis_text(&g.cost_scale),
+            cost_model_flag(g),
             g.seeds,
+            seed_offset_flag(g),
             policies,
             g.fixed.area,
             g.fixed.dt,
-            g.fixed.prior_bias.unwrap_or(1.0)
+            prior_flag(g.fixed.prior),
         );
     };
     let given = base.given;
@@ -456,16 +483,49 @@ pub fn canonical_command(g: &Grid) -> String {
         }
     }
     s.push_str(&format!(
-        " --seeds {} --policy {policies}{baseline}",
-        g.seeds
+        "{} --seeds {}{} --policy {policies}{baseline}",
+        cost_model_flag(g),
+        g.seeds,
+        seed_offset_flag(g)
     ));
     if given.dt {
         s.push_str(&format!(" --dt {}", g.fixed.dt));
     }
-    if let Some(b) = g.fixed.prior_bias {
-        s.push_str(&format!(" --prior-bias {b}"));
-    }
+    s.push_str(&prior_flag(g.fixed.prior));
     s
+}
+
+/// ` --cost-model A,B`, or nothing for the default (uniform, or a base file's own model), so
+/// studies flown before the axis existed keep their command.
+fn cost_model_flag(g: &Grid) -> String {
+    match g.cost_model.as_slice() {
+        [CostModel::Uniform] | [CostModel::File] => String::new(),
+        models => format!(
+            " --cost-model {}",
+            models
+                .iter()
+                .map(|m| m.as_str())
+                .collect::<Vec<_>>()
+                .join(",")
+        ),
+    }
+}
+
+/// ` --seed-offset K`, or nothing for 0.
+fn seed_offset_flag(g: &Grid) -> String {
+    match g.seed_offset {
+        0 => String::new(),
+        k => format!(" --seed-offset {k}"),
+    }
+}
+
+/// ` --prior-bias B` or ` --prior none`; nothing for a base file's own priors.
+fn prior_flag(p: Prior) -> String {
+    match p {
+        Prior::Bias(b) => format!(" --prior-bias {b}"),
+        Prior::None => " --prior none".into(),
+        Prior::File => String::new(),
+    }
 }
 
 /// runs.csv: the header row, then one row per run in the study's order.
@@ -538,7 +598,7 @@ fn write_scenarios(g: &Grid, dir: &Path) -> Result<(), CliError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| CliError::Input(format!("cannot create {}: {e}", dir.display())))?;
     for cell in g.cells() {
-        for i in 0..g.seeds {
+        for i in g.seed_indices() {
             let seed = mission_seed(&cell, &g.fixed, i);
             let text = mission_toml(g, &cell, i, seed, planner_core::Policy::Paper);
             write_file(&dir.join(scenario::file_name(&cell, i)), &text)?;

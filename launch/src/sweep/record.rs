@@ -2,7 +2,7 @@
 //! shards computes everything from exactly the numbers a single run computed them from (Rust
 //! prints floats shortest-round-trip, so parsing a printed float gives the same bits).
 
-use super::grid::RunSpec;
+use super::grid::{CostModel, RunSpec};
 use planner_core::Policy;
 use world_sim::Summary;
 
@@ -24,7 +24,7 @@ macro_rules! plain_cell {
         }
     )*};
 }
-plain_cell!(u32, u64, usize, f64, Policy);
+plain_cell!(u32, u64, usize, f64, Policy, CostModel);
 
 impl Cell for String {
     fn write(&self) -> String {
@@ -110,6 +110,8 @@ record! {
     rejected: u64,
     /// Case 4 at arrival: attempts ended before their first tick.
     skipped: u64,
+    /// The hidden cost model (`file`: a `--scenario` study's own).
+    cost_model: CostModel,
 }
 
 impl Record {
@@ -144,6 +146,7 @@ impl Record {
             faults_injected: s.faults_injected,
             rejected: 0,
             skipped: s.skipped,
+            cost_model: r.cell.cost_model,
         }
     }
 
@@ -210,7 +213,7 @@ mod tests {
     #[test]
     fn a_record_round_trips_through_its_line() {
         let line = format!(
-            "{},paper,completed,ok,{}",
+            "{},paper,completed,ok,{},uniform",
             ["0"; 9].join(","),
             ["0"; 17].join(",")
         );

@@ -5,12 +5,15 @@
 //! Fixed for every mission (the paper's vehicles): UAV 2 m/s, 1 fuel unit per metre, 10 s to
 //! refuel; UGV turning at 0.4 rad/s; depot in the middle of the square; abandoned targets
 //! restart. Processing costs are uniform in [scale * C / 6, scale * C] for tank C (the paper's
-//! 2..12 for C = 50 at scale 0.24); the operator declares their mean (`expected_cost`) and
-//! their maximum (`reserve_per_target`) as public priors.
+//! 2..12 for C = 50 at scale 0.24), or another model with the same mean (`--cost-model`); the
+//! operator declares their mean (`expected_cost`) and their largest value
+//! (`reserve_per_target`) as public priors, unless the study declares none.
 
-use super::grid::{Cell, Fixed, Grid};
+use super::grid::{Cell, CostModel, Fixed, Grid, Prior};
 use planner_core::Policy;
 use std::fmt::Write;
+use toml::{Table, Value};
+use world_sim::ProcessingModel;
 
 /// m/s, the UAV's speed in every mission (the UGV's is `ratio` times it).
 pub const UAV_SPEED: f64 = 2.0;
@@ -22,6 +25,10 @@ pub const REFUEL_TIME: f64 = 10.0;
 pub const UGV_TURN_RATE: f64 = 0.4;
 /// The smallest cost as a fraction of the largest.
 pub const MIN_COST_SHARE: f64 = 1.0 / 6.0;
+/// The log-normal model's sigma (of the cost's logarithm).
+pub const LOGNORMAL_SIGMA: f64 = 0.75;
+/// The bimodal model's chance of its high cost.
+pub const BIMODAL_P_HIGH: f64 = 0.5;
 
 /// The scenario text of a mission of `grid` flown with `policy`: from the base file when the
 /// study has one, else the built-in square.
@@ -59,6 +66,78 @@ pub fn uniform_costs(cell: &Cell) -> (f64, f64) {
     (max_cost * MIN_COST_SHARE, max_cost)
 }
 
+/// The hidden cost model of a cell: its cost model with the uniform model's mean at the cell's
+/// cost scale. Bimodal is a fair coin between the uniform model's two ends; exponential and
+/// log-normal have no largest cost (a draw beyond the tank makes its target unserviceable).
+pub fn processing_model(cell: &Cell) -> ProcessingModel {
+    let (min, max) = uniform_costs(cell);
+    let mean = (min + max) / 2.0;
+    match cell.cost_model {
+        CostModel::Uniform | CostModel::File => ProcessingModel::Uniform { min, max },
+        CostModel::Exponential => ProcessingModel::Exponential { mean },
+        CostModel::Lognormal => ProcessingModel::Lognormal {
+            mean,
+            sigma: LOGNORMAL_SIGMA,
+        },
+        CostModel::Bimodal => ProcessingModel::Bimodal {
+            low: min,
+            high: max,
+            p_high: BIMODAL_P_HIGH,
+        },
+    }
+}
+
+/// A scenario's `[processing]` table for `model` (`on_abandon` as the scenario spells it).
+pub fn processing_table(model: &ProcessingModel, on_abandon: &str) -> Table {
+    let mut t = Table::new();
+    let mut put = |k: &str, v: Value| {
+        t.insert(k.into(), v);
+    };
+    match model {
+        ProcessingModel::Uniform { min, max } => {
+            put("model", "uniform".into());
+            put("min", Value::Float(*min));
+            put("max", Value::Float(*max));
+        }
+        ProcessingModel::Exponential { mean } => {
+            put("model", "exponential".into());
+            put("mean", Value::Float(*mean));
+        }
+        ProcessingModel::Lognormal { mean, sigma } => {
+            put("model", "lognormal".into());
+            put("mean", Value::Float(*mean));
+            put("sigma", Value::Float(*sigma));
+        }
+        ProcessingModel::Bimodal { low, high, p_high } => {
+            put("model", "bimodal".into());
+            put("low", Value::Float(*low));
+            put("high", Value::Float(*high));
+            put("p_high", Value::Float(*p_high));
+        }
+        ProcessingModel::Fixed { values } => {
+            put("model", "fixed".into());
+            put(
+                "values",
+                Value::Array(values.iter().map(|v| Value::Float(*v)).collect()),
+            );
+        }
+    }
+    put("on_abandon", on_abandon.into());
+    t
+}
+
+/// The declared priors of a mission with hidden cost `model`: expected cost and reserve per
+/// target, fuel units (`None`: the file's own, or none declared).
+pub fn declared_priors(model: &ProcessingModel, prior: Prior) -> Option<(f64, f64)> {
+    match prior {
+        Prior::Bias(bias) => {
+            let (mean, max) = super::base::cost_bounds(model);
+            Some((bias * mean, bias * max))
+        }
+        Prior::File | Prior::None => None,
+    }
+}
+
 /// The scenario text of a mission of the built-in square flown with `policy`.
 pub fn scenario_toml(
     cell: &Cell,
@@ -68,21 +147,21 @@ pub fn scenario_toml(
     policy: Policy,
 ) -> String {
     let c = cell.capacity;
-    let (min_cost, max_cost) = uniform_costs(cell);
-    let mean_cost = (min_cost + max_cost) / 2.0;
+    let model = processing_model(cell);
+    let max_cost = super::base::cost_bounds(&model).1;
     let a = fixed.area;
     let n = cell.targets as f64;
     let max_time = generous_max_time(UAV_SPEED, FUEL_PER_METRE, REFUEL_TIME, a, n, max_cost);
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "# tether sweep: targets {}, capacity {}, ratio {}, cost scale {}, seed index {}",
-        cell.targets, cell.capacity, cell.ratio, cell.cost_scale, seed_index
+        "# tether sweep: targets {}, capacity {}, ratio {}, cost scale {}, cost model {}, seed index {}",
+        cell.targets, cell.capacity, cell.ratio, cell.cost_scale, cell.cost_model, seed_index
     );
     let _ = writeln!(
         s,
-        "name = \"sweep-t{}-c{}-r{}-s{}-{}\"",
-        cell.targets, cell.capacity, cell.ratio, cell.cost_scale, seed_index
+        "name = \"sweep-{}\"",
+        file_name(cell, seed_index).trim_end_matches(".toml")
     );
     let _ = writeln!(s, "seed = {seed}");
     let _ = writeln!(s, "depot = [{:?}, {:?}]", a / 2.0, a / 2.0);
@@ -97,24 +176,30 @@ pub fn scenario_toml(
         cell.ratio * UAV_SPEED
     );
     let _ = writeln!(s, "\n[targets]\nrandom = {}", cell.targets);
-    let _ = writeln!(
+    let _ = write!(
         s,
-        "\n[processing]\nmodel = \"uniform\"\nmin = {min_cost:?}\nmax = {max_cost:?}\non_abandon = \"restart\""
+        "\n[processing]\n{}",
+        toml::to_string(&processing_table(&model, "restart")).expect("a TOML table prints")
     );
-    let _ = writeln!(
-        s,
-        "\n[planner]\npolicy = \"{policy}\"\nexpected_cost = {:?}\nreserve_per_target = {:?}",
-        mean_cost * fixed.prior_bias.unwrap_or(1.0),
-        max_cost * fixed.prior_bias.unwrap_or(1.0)
-    );
+    let _ = writeln!(s, "\n[planner]\npolicy = \"{policy}\"");
+    if let Some((expected, reserve)) = declared_priors(&model, fixed.prior) {
+        let _ = writeln!(
+            s,
+            "expected_cost = {expected:?}\nreserve_per_target = {reserve:?}"
+        );
+    }
     let _ = writeln!(s, "\n[sim]\ndt = {:?}\nmax_time = {max_time:?}", fixed.dt);
     s
 }
 
-/// The file name `--write-scenarios` gives a mission.
+/// The file name `--write-scenarios` gives a mission (the cost model named when not uniform).
 pub fn file_name(cell: &Cell, seed_index: u32) -> String {
+    let model = match cell.cost_model {
+        CostModel::Uniform | CostModel::File => String::new(),
+        m => format!("-{m}"),
+    };
     format!(
-        "t{}-c{}-r{}-s{}-{}.toml",
+        "t{}-c{}-r{}-s{}{model}-{}.toml",
         cell.targets, cell.capacity, cell.ratio, cell.cost_scale, seed_index
     )
 }

@@ -2,6 +2,7 @@
 //! and per policy over the whole study (the headline table), with paired differences against
 //! a baseline policy (`paper` by default) on the same missions.
 
+use super::grid::CostModel;
 use super::record::{Record, quote};
 use planner_core::Policy;
 use std::collections::BTreeMap;
@@ -92,6 +93,7 @@ fn group<'a>(records: &'a [Record], policies: &[Policy]) -> Groups<'a> {
             r.capacity.to_bits(),
             r.ratio.to_bits(),
             r.cost_scale.to_bits(),
+            r.cost_model,
         )
     };
     let mut last = None;
@@ -134,7 +136,7 @@ uav_distance_mean,uav_distance_std,uav_distance_ci95,\
 backtracks_mean,backtracks_std,backtracks_ci95,\
 reassignments_mean,reassignments_std,reassignments_ci95,\
 rendezvous_mean,rendezvous_std,rendezvous_ci95,\
-paired_runs,mission_time_vs_paper_mean,mission_time_vs_paper_ci95,baseline";
+paired_runs,mission_time_vs_paper_mean,mission_time_vs_paper_ci95,baseline,cost_model";
 
 /// The rows of summary.csv (without its header lines). The `vs_paper` columns pair with
 /// `baseline` (named in the last column; `paper` unless `--baseline` says otherwise).
@@ -183,6 +185,7 @@ pub fn summary_rows(records: &[Record], policies: &[Policy], baseline: Policy) -
                 None => f.extend([String::new(), String::new(), String::new()]),
             }
             f.push(baseline.to_string());
+            f.push(head.cost_model.to_string());
             let _ = writeln!(
                 out,
                 "{}",
@@ -326,12 +329,14 @@ pub fn paired_rows(records: &[Record], policies: &[Policy], baseline: Policy) ->
         .map(|r| (r.run / per, r))
         .collect();
     type Axis = (&'static str, fn(&Record) -> f64);
-    let axes: [Axis; 5] = [
+    // A cost model's value is its place in the model list, printed as its name.
+    let axes: [Axis; 6] = [
         ("all", |_| 0.0),
         ("targets", |r| r.targets as f64),
         ("capacity", |r| r.capacity),
         ("ratio", |r| r.ratio),
         ("cost_scale", |r| r.cost_scale),
+        ("cost_model", |r| r.cost_model as u8 as f64),
     ];
     for &policy in policies.iter().filter(|&&p| p != baseline) {
         for (axis, value) in axes {
@@ -357,10 +362,10 @@ pub fn paired_rows(records: &[Record], policies: &[Policy], baseline: Policy) ->
                 let _ = writeln!(
                     out,
                     "{policy},{axis},{},{},{},{},{},{baseline}",
-                    if axis == "all" {
-                        "all".to_string()
-                    } else {
-                        v.to_string()
+                    match axis {
+                        "all" => "all".to_string(),
+                        "cost_model" => model_name(*v),
+                        _ => v.to_string(),
                     },
                     s.n,
                     r(s.mean),
@@ -371,6 +376,15 @@ pub fn paired_rows(records: &[Record], policies: &[Policy], baseline: Policy) ->
         }
     }
     out
+}
+
+/// The name of the cost model at `index` in [`CostModel`]'s declaration order.
+fn model_name(index: f64) -> String {
+    CostModel::ALL
+        .into_iter()
+        .chain([CostModel::File])
+        .find(|m| *m as u8 as f64 == index)
+        .map_or(String::new(), |m| m.to_string())
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 //! depends on the machine or the time, so a study gives the same bytes wherever it runs.
 
 use super::canonical_command;
-use super::grid::{Grid, Shard};
+use super::grid::{CostModel, Grid, Prior, Shard};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -49,8 +49,17 @@ pub struct GridAxes {
     pub policies: Vec<String>,
     /// m (the base scenario's width)
     pub area: f64,
-    /// `null`: the base scenario's own priors.
+    /// `null`: the base scenario's own priors, or none (`prior`).
     pub prior_bias: Option<f64>,
+    /// `"none"` when the study declares no prior (`--prior none`); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior: Option<String>,
+    /// The hidden cost models (`--cost-model`); absent when uniform only (or a base file's own).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost_model: Option<Vec<String>>,
+    /// The first seed index (`--seed-offset`); absent when 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed_offset: Option<u32>,
 }
 
 impl Study {
@@ -71,7 +80,16 @@ impl Study {
                     .collect(),
                 policies: g.policies.iter().map(|p| p.as_str().to_string()).collect(),
                 area: g.fixed.area,
-                prior_bias: g.fixed.prior_bias,
+                prior_bias: match g.fixed.prior {
+                    Prior::Bias(b) => Some(b),
+                    Prior::File | Prior::None => None,
+                },
+                prior: (g.fixed.prior == Prior::None).then(|| "none".to_string()),
+                cost_model: match g.cost_model.as_slice() {
+                    [CostModel::Uniform] | [CostModel::File] => None,
+                    m => Some(m.iter().map(|m| m.as_str().to_string()).collect()),
+                },
+                seed_offset: (g.seed_offset != 0).then_some(g.seed_offset),
             },
             seeds: g.seeds,
             shard: (shard != Shard::WHOLE).then(|| format!("{}/{}", shard.k, shard.n)),
