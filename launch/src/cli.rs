@@ -41,6 +41,9 @@ pub enum Command {
     Faults(FaultsArgs),
     /// Check an event log against the rules of the mission it records.
     Check(CheckArgs),
+    /// The best mission time on the mission's tour with the true (hidden) costs, its refuel
+    /// sites and the physical lower bound: the yardstick studies report gaps against.
+    Optimum(OptimumArgs),
     /// Solve a TSPLIB EUC_2D instance and print one JSON line.
     Tsp(TspArgs),
     /// Benchmarks that print measured figures.
@@ -249,6 +252,10 @@ pub struct SweepArgs {
     /// as in a user's own scenario; with --scenario the file's are removed).
     #[arg(long, value_name = "none", value_parser = ["none"], conflicts_with = "merge")]
     pub prior: Option<String>,
+    /// m, the candidate spacing of each mission's optimum (runs.csv's `optimum`; tether
+    /// optimum --spacing) [default: 0.25].
+    #[arg(long, value_name = "M", value_parser = positive_metres, conflicts_with = "merge")]
+    pub optimum_spacing: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,
@@ -266,6 +273,31 @@ pub struct SweepArgs {
     /// Also write each mission's scenario file here (fly one with tether sim FILE --policy P).
     #[arg(long, value_name = "DIR", conflicts_with = "merge")]
     pub write_scenarios: Option<PathBuf>,
+}
+
+/// `tether optimum` (docs/cli.md). It reads the scenario's hidden costs, as `clairvoyant`
+/// does: a reference for studies, not a plan a UAV could make.
+#[derive(Debug, Args)]
+pub struct OptimumArgs {
+    /// Scenario file (TOML, see docs/scenario.md).
+    pub scenario: PathBuf,
+    /// Override the scenario's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// m, the largest gap between candidate refuel sites along an edge.
+    #[arg(long, default_value_t = planner_core::optimum::DEFAULT_SPACING_M, value_parser = positive_metres)]
+    pub spacing: f64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A flag that must be a positive, finite number of metres.
+pub fn positive_metres(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("{s:?} is not a positive number of metres")),
+    }
 }
 
 /// `tether replay` (docs/replay.md).

@@ -18,6 +18,7 @@ mod export;
 pub mod faults_cmd;
 mod input;
 mod mcap;
+mod optimum_cmd;
 mod plan_cmd;
 pub mod render;
 pub mod replay;
@@ -92,6 +93,7 @@ pub fn dispatch(cli: Cli, out: &mut dyn std::io::Write) -> Result<u8, CliError> 
         Command::Replay(a) => replay::run(&a, out),
         Command::Export(a) => export::run(&a, out),
         Command::Faults(a) => faults_cmd::run(&a, out),
+        Command::Optimum(a) => optimum_cmd::run(&a, out),
         Command::Tsp(a) => tsp_cmd::run(&a, out),
         Command::Bench(b) => bench::run(&b, out),
     }

@@ -3,8 +3,8 @@
 use crate::cli::PlanArgs;
 use crate::exit::{CliError, EXIT_OK};
 use crate::input::load_scenario;
-use planner_core::policy::phase1_budget;
-use planner_core::{Plan, SegmentOptions, plan_mission_budgeted};
+use planner_core::policy::{phase1_budget, phase1_plan};
+use planner_core::{Plan, SegmentOptions};
 use world_sim::Scenario;
 
 pub fn run(args: &PlanArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
@@ -20,7 +20,8 @@ pub fn run(args: &PlanArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError
         |e: planner_core::PlanError| CliError::Input(format!("{}: {e}", args.scenario.display()));
     let budget = phase1_budget(&scenario.params, Some(&oracle))
         .map_err(|e| fail(planner_core::PlanError::from(e)))?;
-    let plan = plan_mission_budgeted(&scenario.params, options, &budget).map_err(fail)?;
+    let plan =
+        phase1_plan(&scenario.params, options, scenario.sim.dt, Some(&oracle)).map_err(fail)?;
     let budgets = segment_budgets(&plan, &budget);
     if args.json {
         writeln!(out, "{}", plan_json(&plan, &budgets))?;

@@ -12,6 +12,7 @@
 mod fixtures;
 mod geometry;
 pub mod online;
+pub mod optimum;
 mod params;
 mod path;
 mod plan;

@@ -6,8 +6,11 @@
 //! and, for `tether`, that the remaining tour is cut afresh at every rendezvous. docs/policies.md
 //! has the comparison.
 
+use crate::optimum::{self, OptimumOptions};
 use crate::params::MissionParams;
+use crate::plan::Plan;
 pub use crate::planner_params::{PlannerParams, Policy, PolicyError, UnknownPolicy};
+use crate::segment::{PlanError, SegmentOptions, plan_mission_budgeted};
 
 /// `tether` budgets this multiple of the expected cost per target: a segment's costs vary
 /// around their mean, and an overrun costs more (a backtrack, deferrals, at worst a restart)
@@ -53,6 +56,31 @@ pub fn phase1_budget(
         }
     };
     Ok(cap_budget(params, raw))
+}
+
+/// Phase 1 for the spec's policy: the TSP tour (seeded by `options`) cut with the policy's
+/// budgets; for `clairvoyant` (handed the true costs in `oracle`), the optimum's sites on that
+/// tour at `dt` s per tick (`optimum::optimum`), or the cut with the true costs as budgets when
+/// the optimum has no plan the online planner flies.
+pub fn phase1_plan(
+    params: &MissionParams,
+    options: SegmentOptions,
+    dt: f64,
+    oracle: Option<&[f64]>,
+) -> Result<Plan, PlanError> {
+    let budget = phase1_budget(params, oracle)?;
+    let cut = plan_mission_budgeted(params, options, &budget)?;
+    let (Policy::Clairvoyant, Some(costs)) = (params.planner.policy, oracle) else {
+        return Ok(cut);
+    };
+    let o = OptimumOptions {
+        spacing_m: optimum::DEFAULT_SPACING_M,
+        dt,
+    };
+    let best = optimum::optimum(params, &cut.order, costs, o).ok();
+    Ok(best
+        .and_then(|x| optimum::plan_of(params, &x))
+        .unwrap_or(cut))
 }
 
 /// Caps every budget at [`MAX_BUDGET_SHARE`] of the usable tank (negative or NaN read as 0).

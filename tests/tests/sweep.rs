@@ -464,7 +464,7 @@ fn cost_models_no_prior_and_seed_offsets_fly_the_missions_they_name() {
             .lines()
             .next()
             .unwrap()
-            .ends_with(",skipped,cost_model")
+            .ends_with(",skipped,optimum,lower_bound,cost_model")
     );
     let key = |r: &HashMap<String, String>| {
         ["targets", "capacity", "ratio", "seed_index", "policy"].map(|k| r[k].clone())
@@ -495,6 +495,22 @@ fn cost_models_no_prior_and_seed_offsets_fly_the_missions_they_name() {
     }
     assert_eq!(shared, plain_rows.len() * 2 / 3);
     assert_eq!(seen_models.len(), 4, "{seen_models:?}");
+    model_files_fly_their_rows(&scen, &rows);
+    let summary = std::fs::read_to_string(mixed.join("summary.csv")).unwrap();
+    assert!(
+        summary
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with(",baseline,optimum_gap_pct_mean,optimum_gap_pct_ci95,cost_model")
+    );
+    let paired = std::fs::read_to_string(mixed.join("paired.csv")).unwrap();
+    assert!(paired.contains("tether,cost_model,lognormal,"), "{paired}");
+}
+
+/// The files `--write-scenarios` wrote name their model, declare no prior and keep the uniform
+/// model's mean, and a bimodal row is what `tether sim` gives for its file.
+fn model_files_fly_their_rows(scen: &Path, rows: &[HashMap<String, String>]) {
     // The files name their model and declare no prior; the mean is the uniform model's.
     let file = scen.join("t5-c50-r0.2-s0.25-bimodal-1.toml");
     let text = std::fs::read_to_string(&file).unwrap();
@@ -526,16 +542,6 @@ fn cost_models_no_prior_and_seed_offsets_fly_the_missions_they_name() {
     let s: serde_json::Value = serde_json::from_str(stdout(&o).lines().last().unwrap()).unwrap();
     assert_eq!(s["ticks"].to_string(), r["ticks"]);
     assert_eq!(s["status"], r["status"].as_str());
-    let summary = std::fs::read_to_string(mixed.join("summary.csv")).unwrap();
-    assert!(
-        summary
-            .lines()
-            .next()
-            .unwrap()
-            .ends_with(",baseline,cost_model")
-    );
-    let paired = std::fs::read_to_string(mixed.join("paired.csv")).unwrap();
-    assert!(paired.contains("tether,cost_model,lognormal,"), "{paired}");
 }
 
 #[test]

@@ -1,8 +1,8 @@
 //! The UAV agent's state machine: see the crate documentation.
 
 use planner_core::online::{OnlinePlanner, UgvReport};
-use planner_core::policy::phase1_budget;
-use planner_core::{Plan, PlanError, SegmentOptions, plan_mission_budgeted};
+use planner_core::policy::phase1_plan;
+use planner_core::{Plan, PlanError, SegmentOptions};
 use protocol::{MissionSpec, SiteUpdate, UavCommand, UavObservation, UgvStatus};
 
 /// The UAV's agent.
@@ -30,15 +30,11 @@ impl UavAgent {
         oracle: Option<&[f64]>,
     ) -> Result<Self, PlanError> {
         planner_core::online::check_online(&spec, dt)?;
-        let budget = phase1_budget(&spec, oracle)?;
-        let phase1 = plan_mission_budgeted(
-            &spec,
-            SegmentOptions {
-                seed,
-                tsp_kicks: None,
-            },
-            &budget,
-        )?;
+        let options = SegmentOptions {
+            seed,
+            tsp_kicks: None,
+        };
+        let phase1 = phase1_plan(&spec, options, dt, oracle)?;
         Ok(Self {
             planner: OnlinePlanner::new(spec, phase1.clone(), dt),
             phase1,

@@ -119,6 +119,8 @@ pub struct Grid {
     /// The first seed index (`--seed-offset`): missions `seed_offset..seed_offset + seeds` of
     /// each cell, so a tuning grid and a reported one can share no mission.
     pub seed_offset: u32,
+    /// m, the candidate spacing of every mission's optimum (`--optimum-spacing`).
+    pub optimum_spacing: f64,
     pub policies: Vec<Policy>,
     /// The policy the others are paired against (one of `policies`).
     pub baseline: Policy,
@@ -454,6 +456,7 @@ mod tests {
             cost_model: vec![CostModel::Uniform],
             seeds: 3,
             seed_offset: 0,
+            optimum_spacing: 0.25,
             policies: vec![Policy::Paper, Policy::Tether],
             baseline: Policy::Paper,
             fixed: Fixed {

@@ -33,6 +33,7 @@ use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 use std::time::Instant;
 use world_sim::{NullSink, Scenario};
 
@@ -41,6 +42,8 @@ pub const DEFAULT_CAPACITY: &str = "50..500:50";
 pub const DEFAULT_RATIO: &str = "0.2..1.0:0.1";
 pub const DEFAULT_COST_SCALE: &str = "0.25";
 pub const DEFAULT_POLICIES: &str = "paper,offline,reserve,clairvoyant,tether";
+/// m, the candidate spacing of a study's optima: `tether optimum`'s.
+pub const OPTIMUM_SPACING_M: f64 = planner_core::optimum::DEFAULT_SPACING_M;
 
 pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     if !args.merge.is_empty() {
@@ -130,10 +133,14 @@ pub(crate) fn fly_all(
         .expect("a valid template")
         .progress_chars("=> "),
     );
+    // One optimum per mission, whichever policy's run gets there first.
+    let references: Vec<OnceLock<(f64, f64)>> =
+        (0..grid.missions()).map(|_| OnceLock::new()).collect();
+    let per = grid.policies.len();
     let records = pool.install(|| {
         runs.par_iter()
             .map(|r| {
-                let rec = fly(grid, r)?;
+                let rec = fly(grid, r, &references[r.index / per])?;
                 if let Some(c) = checkpoint {
                     c.record(&rec)?;
                 }
@@ -370,6 +377,7 @@ fn grid_with(
         cost_scale,
         cost_model,
         seed_offset,
+        optimum_spacing: args.optimum_spacing.unwrap_or(OPTIMUM_SPACING_M),
         baseline: default_baseline(&policies),
         seeds,
         policies,
@@ -408,8 +416,9 @@ pub fn notes(grid: &Grid) -> Vec<String> {
         .collect()
 }
 
-/// Flies one run (a mission the planner refuses is a failed run, not an error).
-fn fly(grid: &Grid, r: &RunSpec) -> Result<Record, String> {
+/// Flies one run (a mission the planner refuses is a failed run, not an error); `reference`
+/// holds the mission's optimum and lower bound once any of its runs computed them.
+fn fly(grid: &Grid, r: &RunSpec, reference: &OnceLock<(f64, f64)>) -> Result<Record, String> {
     let text = mission_toml(grid, &r.cell, r.seed_index, r.seed, r.policy);
     let scenario = Scenario::from_toml_str(&text, &scenario::file_name(&r.cell, r.seed_index))
         .map_err(|e| e.to_string())?;
@@ -417,7 +426,22 @@ fn fly(grid: &Grid, r: &RunSpec) -> Result<Record, String> {
         Ok(s) => s,
         Err(e) => world_sim::Summary::unplannable(scenario.params.targets.len(), e.to_string()),
     };
-    Ok(Record::new(r, grid.fixed.area, grid.fixed.dt, &summary))
+    let reference = *reference.get_or_init(|| {
+        match crate::optimum_cmd::reference(&scenario, grid.optimum_spacing) {
+            Ok(x) => (
+                x.optimum.map_or(f64::NAN, |o| o.mission_time),
+                x.lower_bound,
+            ),
+            Err(_) => (f64::NAN, f64::NAN),
+        }
+    });
+    Ok(Record::new(
+        r,
+        grid.fixed.area,
+        grid.fixed.dt,
+        &summary,
+        reference,
+    ))
 }
 
 /// An axis as the shortest text that parses back to the same values.
@@ -467,7 +491,7 @@ pub fn canonical_command(g: &Grid) -> String {
             policies,
             g.fixed.area,
             g.fixed.dt,
-            prior_flag(g.fixed.prior),
+            prior_flag(g.fixed.prior) + &optimum_spacing_flag(g),
         );
     };
     let given = base.given;
@@ -492,6 +516,7 @@ pub fn canonical_command(g: &Grid) -> String {
         s.push_str(&format!(" --dt {}", g.fixed.dt));
     }
     s.push_str(&prior_flag(g.fixed.prior));
+    s.push_str(&optimum_spacing_flag(g));
     s
 }
 
@@ -508,6 +533,15 @@ fn cost_model_flag(g: &Grid) -> String {
                 .collect::<Vec<_>>()
                 .join(",")
         ),
+    }
+}
+
+/// ` --optimum-spacing M`, or nothing for the default.
+fn optimum_spacing_flag(g: &Grid) -> String {
+    if g.optimum_spacing == OPTIMUM_SPACING_M {
+        String::new()
+    } else {
+        format!(" --optimum-spacing {}", g.optimum_spacing)
     }
 }
 

@@ -110,12 +110,18 @@ record! {
     rejected: u64,
     /// Case 4 at arrival: attempts ended before their first tick.
     skipped: u64,
+    /// s, the best mission time on this mission's tour with its true costs
+    /// (`tether optimum`; NaN when no choice of sites flies it).
+    optimum: f64,
+    /// s, the physical lower bound (`tether optimum`).
+    lower_bound: f64,
     /// The hidden cost model (`file`: a `--scenario` study's own).
     cost_model: CostModel,
 }
 
 impl Record {
-    pub fn new(r: &RunSpec, area: f64, dt: f64, s: &Summary) -> Record {
+    /// `reference`: the mission's optimum and lower bound, s.
+    pub fn new(r: &RunSpec, area: f64, dt: f64, s: &Summary, reference: (f64, f64)) -> Record {
         Record {
             run: r.index,
             targets: r.cell.targets,
@@ -146,12 +152,20 @@ impl Record {
             faults_injected: s.faults_injected,
             rejected: 0,
             skipped: s.skipped,
+            optimum: reference.0,
+            lower_bound: reference.1,
             cost_model: r.cell.cost_model,
         }
     }
 
     pub fn completed(&self) -> bool {
         self.status == "completed"
+    }
+
+    /// Percent above the mission's optimum (None: not completed, or no optimum).
+    pub fn optimum_gap_pct(&self) -> Option<f64> {
+        (self.completed() && self.optimum.is_finite() && self.optimum > 0.0)
+            .then(|| 100.0 * (self.mission_time - self.optimum) / self.optimum)
     }
 
     /// Target reassignments: deferrals plus abandonments.
@@ -215,7 +229,7 @@ mod tests {
         let line = format!(
             "{},paper,completed,ok,{},uniform",
             ["0"; 9].join(","),
-            ["0"; 17].join(",")
+            ["0"; 19].join(",")
         );
         let mut r = Record::from_csv(&line).unwrap();
         r.reason = "say \"why\", twice".into();

@@ -136,7 +136,8 @@ uav_distance_mean,uav_distance_std,uav_distance_ci95,\
 backtracks_mean,backtracks_std,backtracks_ci95,\
 reassignments_mean,reassignments_std,reassignments_ci95,\
 rendezvous_mean,rendezvous_std,rendezvous_ci95,\
-paired_runs,mission_time_vs_paper_mean,mission_time_vs_paper_ci95,baseline,cost_model";
+paired_runs,mission_time_vs_paper_mean,mission_time_vs_paper_ci95,baseline,\
+optimum_gap_pct_mean,optimum_gap_pct_ci95,cost_model";
 
 /// The rows of summary.csv (without its header lines). The `vs_paper` columns pair with
 /// `baseline` (named in the last column; `paper` unless `--baseline` says otherwise).
@@ -185,6 +186,8 @@ pub fn summary_rows(records: &[Record], policies: &[Policy], baseline: Policy) -
                 None => f.extend([String::new(), String::new(), String::new()]),
             }
             f.push(baseline.to_string());
+            let gap = stat_fields(Stat::of(rs.iter().filter_map(|r| r.optimum_gap_pct())));
+            f.extend([gap[0].clone(), gap[2].clone()]);
             f.push(head.cost_model.to_string());
             let _ = writeln!(
                 out,
@@ -213,6 +216,8 @@ pub struct Headline {
     /// the same as a percentage of the baseline's time.
     pub vs_base: Option<Stat>,
     pub vs_base_pct: Option<Stat>,
+    /// Percent above each mission's optimum, over completed runs with one.
+    pub optimum_gap_pct: Option<Stat>,
     /// Missions where this policy completed and the baseline did not, and the other way round.
     pub only_this: usize,
     pub only_base: usize,
@@ -254,6 +259,7 @@ pub fn headlines(records: &[Record], policies: &[Policy], baseline: Policy) -> V
                 vs_base_pct: has_paper
                     .then(|| Stat::of(pairs.iter().map(|(a, b)| 100.0 * (a - b) / b)))
                     .flatten(),
+                optimum_gap_pct: Stat::of(rs.iter().filter_map(|r| r.optimum_gap_pct())),
                 only_this: rs
                     .iter()
                     .filter(|r| {
@@ -275,7 +281,7 @@ pub fn headlines(records: &[Record], policies: &[Policy], baseline: Policy) -> V
 /// value has no confidence interval: it is printed alone.
 pub fn headline_table(h: &[Headline], baseline: Policy) -> String {
     let mut s = format!(
-        "| policy | runs | success | fuel depletions | mission time (s) | vs {baseline}, paired | replans / mission | reassignments / mission | rendezvous / mission |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| policy | runs | success | fuel depletions | mission time (s) | vs {baseline}, paired | replans / mission | reassignments / mission | rendezvous / mission | above the optimum |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let m = |x: Option<Stat>, d: usize| {
         x.map_or("-".to_string(), |s| {
@@ -297,7 +303,7 @@ pub fn headline_table(h: &[Headline], baseline: Policy) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {:.1} % | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {:.1} % | {} | {} | {} | {} | {} | {} | {} |",
             x.policy,
             x.runs,
             100.0 * x.success_rate,
@@ -307,6 +313,8 @@ pub fn headline_table(h: &[Headline], baseline: Policy) -> String {
             m(x.backtracks, 2),
             m(x.reassignments, 2),
             m(x.rendezvous, 2),
+            x.optimum_gap_pct
+                .map_or("-".to_string(), |g| format!("{} %", m(Some(g), 1))),
         );
     }
     s
