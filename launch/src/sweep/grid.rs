@@ -42,6 +42,14 @@ impl CostModel {
         CostModel::Lognormal,
         CostModel::Bimodal,
     ];
+    /// Every value, `file` included, in declaration order (what runs.csv may hold).
+    pub const EVERY: [CostModel; 5] = [
+        CostModel::Uniform,
+        CostModel::Exponential,
+        CostModel::Lognormal,
+        CostModel::Bimodal,
+        CostModel::File,
+    ];
 
     pub fn as_str(self) -> &'static str {
         match self {
@@ -72,9 +80,8 @@ impl std::fmt::Display for CostModel {
 impl std::str::FromStr for CostModel {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        CostModel::ALL
+        CostModel::EVERY
             .into_iter()
-            .chain([CostModel::File])
             .find(|m| m.as_str() == s)
             .ok_or_else(|| {
                 format!("unknown cost model {s:?} (uniform, exponential, lognormal or bimodal)")
@@ -162,6 +169,15 @@ impl Grid {
             }
         }
         out
+    }
+
+    /// The cost models as given by `--cost-model`; `None` at the default (uniform, or a base
+    /// file's own model), which the command and study.json leave out.
+    pub fn cost_models_given(&self) -> Option<&[CostModel]> {
+        match self.cost_model.as_slice() {
+            [CostModel::Uniform] | [CostModel::File] => None,
+            models => Some(models),
+        }
     }
 
     /// The seed indices of every cell's missions.

@@ -523,17 +523,10 @@ pub fn canonical_command(g: &Grid) -> String {
 /// ` --cost-model A,B`, or nothing for the default (uniform, or a base file's own model), so
 /// studies flown before the axis existed keep their command.
 fn cost_model_flag(g: &Grid) -> String {
-    match g.cost_model.as_slice() {
-        [CostModel::Uniform] | [CostModel::File] => String::new(),
-        models => format!(
-            " --cost-model {}",
-            models
-                .iter()
-                .map(|m| m.as_str())
-                .collect::<Vec<_>>()
-                .join(",")
-        ),
-    }
+    g.cost_models_given().map_or(String::new(), |models| {
+        let names: Vec<&str> = models.iter().map(|m| m.as_str()).collect();
+        format!(" --cost-model {}", names.join(","))
+    })
 }
 
 /// ` --optimum-spacing M`, or nothing for the default.

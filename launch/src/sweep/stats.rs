@@ -388,9 +388,8 @@ pub fn paired_rows(records: &[Record], policies: &[Policy], baseline: Policy) ->
 
 /// The name of the cost model at `index` in [`CostModel`]'s declaration order.
 fn model_name(index: f64) -> String {
-    CostModel::ALL
+    CostModel::EVERY
         .into_iter()
-        .chain([CostModel::File])
         .find(|m| *m as u8 as f64 == index)
         .map_or(String::new(), |m| m.to_string())
 }

@@ -4,7 +4,7 @@
 //! depends on the machine or the time, so a study gives the same bytes wherever it runs.
 
 use super::canonical_command;
-use super::grid::{CostModel, Grid, Prior, Shard};
+use super::grid::{Grid, Prior, Shard};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -85,10 +85,9 @@ impl Study {
                     Prior::File | Prior::None => None,
                 },
                 prior: (g.fixed.prior == Prior::None).then(|| "none".to_string()),
-                cost_model: match g.cost_model.as_slice() {
-                    [CostModel::Uniform] | [CostModel::File] => None,
-                    m => Some(m.iter().map(|m| m.as_str().to_string()).collect()),
-                },
+                cost_model: g
+                    .cost_models_given()
+                    .map(|m| m.iter().map(|m| m.as_str().to_string()).collect()),
                 seed_offset: (g.seed_offset != 0).then_some(g.seed_offset),
             },
             seeds: g.seeds,
