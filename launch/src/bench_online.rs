@@ -1,5 +1,6 @@
 //! `tether bench online`: the online planner's decision cost per tick, and the in-process
-//! engine's speed, on the paper scenario and on a 100-target one. Prints measured figures only.
+//! engine's speed, on the paper scenario, a 100-target one and a 20,000-target one. Prints measured
+//! figures only.
 
 use crate::cli::BenchOnlineArgs;
 use crate::engine::Lockstep;
@@ -37,10 +38,46 @@ dt = 0.05
 max_time = 100000.0
 "#;
 
+/// The coverage benchmark mission: 20,000 targets over a square kilometre, where one tank holds
+/// hundreds of targets and the paper's rule defers every remaining target at many take-offs
+/// (docs/phase2.md), so a decision whose cost grew with the segment or the tour would show.
+pub const TWENTY_THOUSAND: &str = r#"
+name = "bench-20000"
+seed = 7
+depot = [500.0, 500.0]
+[area]
+width = 1000.0
+height = 1000.0
+[uav]
+speed = 5.0
+fuel_capacity = 500.0
+fuel_per_metre = 1.0
+refuel_time = 10.0
+[ugv]
+speed = 2.0
+turn_rate = 0.5
+[targets]
+random = 20000
+[processing]
+model = "uniform"
+min = 0.0
+max = 2.0
+[sim]
+dt = 0.1
+max_time = 1000000.0
+"#;
+
 pub fn run(args: &BenchOnlineArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     let paper = load_scenario(&args.scenario, None)?;
     let hundred =
         Scenario::from_toml_str(HUNDRED, "bench-100").expect("the built-in scenario is valid");
+    let large = Scenario::from_toml_str(TWENTY_THOUSAND, "bench-20000")
+        .expect("the built-in scenario is valid");
+    let scenarios = [
+        ("paper", &paper),
+        ("100 targets", &hundred),
+        ("20k targets", &large),
+    ];
     writeln!(
         out,
         "online planner and in-process engine, release build, {} s per figure",
@@ -56,7 +93,7 @@ pub fn run(args: &BenchOnlineArgs, out: &mut dyn std::io::Write) -> Result<u8, C
         "{:<12} {:>9} {:>8} {:>8} {:>8} {:>8} {:>10}",
         "scenario", "ticks", "p50 ns", "p99 ns", "p99.9", "max ns", "segment"
     )?;
-    for (name, s) in [("paper", &paper), ("100 targets", &hundred)] {
+    for (name, s) in scenarios {
         decision_costs(name, s, args.seconds, out)?;
     }
     writeln!(out)?;
@@ -69,7 +106,7 @@ pub fn run(args: &BenchOnlineArgs, out: &mut dyn std::io::Write) -> Result<u8, C
         "{:<12} {:>8} {:>12} {:>12} {:>10}",
         "scenario", "missions", "ticks/s", "missions/s", "phase1 ms"
     )?;
-    for (name, s) in [("paper", &paper), ("100 targets", &hundred)] {
+    for (name, s) in scenarios {
         engine_speed(name, s, args.seconds, out)?;
     }
     Ok(crate::exit::EXIT_OK)

@@ -391,7 +391,7 @@ pub struct PongArgs {
 
 #[derive(Debug, Args)]
 pub struct BenchOnlineArgs {
-    /// The paper-sized scenario to measure (a built-in 100-target one is measured too).
+    /// The paper-sized scenario to measure (built-in 100- and 20,000-target ones are measured too).
     #[arg(long, default_value = "scenarios/paper.toml")]
     pub scenario: PathBuf,
     /// Seconds of measurement per figure.

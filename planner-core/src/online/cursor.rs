@@ -24,9 +24,12 @@ pub(super) struct SegmentCursor {
     /// Targets not yet processed or given up, in tour order.
     pub remaining: VecDeque<usize>,
     /// How many of `remaining` (from the front) the current segment holds.
-    pub in_segment: usize,
-    /// `prefix[a]`: flight ticks from remaining[0] to remaining[a - 1] (a >= 1).
-    prefix: Vec<i64>,
+    in_segment: usize,
+    /// `along[i]`, for each of the segment's targets: flight ticks from an arbitrary origin to
+    /// remaining[i] along the tour, so ticks between two of them are a difference. Finishing
+    /// the front target pops one entry and cutting the segment truncates, so neither costs
+    /// more with a longer segment.
+    along: VecDeque<i64>,
     pub site: Point2<f64>,
     pub site_seq: u64,
     pub segment: u32,
@@ -47,7 +50,7 @@ impl SegmentCursor {
             plan_counts,
             next_plan: 0,
             in_segment: 0,
-            prefix: vec![0, 0],
+            along: VecDeque::new(),
             site: params.depot,
             site_seq: 0,
             segment: 0,
@@ -59,58 +62,80 @@ impl SegmentCursor {
         self.targets[self.remaining[i]]
     }
 
-    /// The current segment holds the first `a` remaining targets.
+    /// How many of `remaining` (from the front) the current segment holds.
+    pub fn in_segment(&self) -> usize {
+        self.in_segment
+    }
+
+    /// The current segment holds the first `a` remaining targets. Costs only the legs it adds.
     pub fn hold(&mut self, a: usize) {
         self.in_segment = a;
-        self.rebuild_prefix();
+        self.along.truncate(a);
+        if a > 0 && self.along.is_empty() {
+            self.along.push_back(0);
+        }
+        for i in self.along.len()..a {
+            let leg = (self.target_pos(i) - self.target_pos(i - 1)).norm();
+            let next = self.along[i - 1] + self.ticks.flight(leg);
+            self.along.push_back(next);
+        }
     }
 
     /// The segment is cut short after its first `a` targets (`a` <= what it held).
     pub fn cut_to(&mut self, a: usize) {
-        self.in_segment = a;
-        self.prefix.truncate(a + 1);
+        self.hold(a);
     }
 
     /// The front target is done.
     pub fn pop_front(&mut self) {
         self.remaining.pop_front();
         self.in_segment -= 1;
-        self.rebuild_prefix();
+        self.along.pop_front();
     }
 
-    fn rebuild_prefix(&mut self) {
-        self.prefix.clear();
-        self.prefix.push(0);
-        self.prefix.push(0);
-        for a in 1..self.in_segment {
-            let leg = (self.target_pos(a) - self.target_pos(a - 1)).norm();
-            let next = self.prefix[a] + self.ticks.flight(leg);
-            self.prefix.push(next);
-        }
+    /// The front target is given up while no segment holds it (at a take-off).
+    pub fn give_up_front(&mut self) -> Option<usize> {
+        debug_assert_eq!(
+            self.in_segment, 0,
+            "a target is given up only between segments"
+        );
+        self.hold(0);
+        self.remaining.pop_front()
+    }
+
+    /// Flight ticks along the tour from remaining[0] to remaining[a - 1] (`a` >= 1, within the
+    /// segment).
+    fn prefix(&self, a: usize) -> i64 {
+        self.along[a - 1] - self.along[0]
     }
 
     /// Flight ticks from `x` through the segment's targets to `site`.
     pub fn path_ticks_to(&self, x: Point2<f64>, site: Point2<f64>) -> i64 {
-        let a = self.in_segment;
+        self.path_ticks_through(self.in_segment, x, site)
+    }
+
+    /// Flight ticks from `x` through the segment's first `a` targets to `site`.
+    pub fn path_ticks_through(&self, a: usize, x: Point2<f64>, site: Point2<f64>) -> i64 {
         if a == 0 {
             return self.ticks.flight((site - x).norm());
         }
         self.ticks.flight((self.target_pos(0) - x).norm())
-            + self.prefix[a]
+            + self.prefix(a)
             + self.ticks.flight((site - self.target_pos(a - 1)).norm())
     }
 
     /// The furthest point along the segment (from the front target on) that `budget` flight
     /// ticks reach, and how many targets lie before it.
     pub fn reach(&self, budget: i64) -> (usize, Point2<f64>) {
-        let a = self.prefix[1..=self.in_segment].partition_point(|&p| p <= budget);
+        let origin = self.along[0];
+        let a = self.along.partition_point(|&p| p - origin <= budget);
         let from = self.target_pos(a - 1);
         let to = if a == self.in_segment {
             self.site
         } else {
             self.target_pos(a)
         };
-        let room = (budget - self.prefix[a]) as f64 * self.ticks.step_m;
+        let room = (budget - self.prefix(a)) as f64 * self.ticks.step_m;
         let leg = to - from;
         let len = leg.norm();
         let point = if len > 0.0 {
@@ -167,33 +192,50 @@ impl SegmentCursor {
     }
 
     /// Walks back from `site` along the path (x -> targets -> site), one tick of flight at a
-    /// time, to the furthest point that `fits`. A point must lie strictly ahead of `x`.
+    /// time, to the furthest point that `fits` (called with the number of targets before the
+    /// point, and the point). A point must lie strictly ahead of `x`. Points more than
+    /// `max_ticks` of flight from `x` are known not to fit and are passed over without a call:
+    /// flight ticks only grow along the path, so a whole leg, or a leg's tail, is skipped at
+    /// once, and a take-off far behind its planned site costs no more than the legs between.
     pub fn furthest_feasible(
         &self,
         x: Point2<f64>,
         site: Point2<f64>,
-        fits: &dyn Fn(&SegmentCursor, Point2<f64>) -> bool,
+        max_ticks: i64,
+        fits: &dyn Fn(usize, Point2<f64>) -> bool,
     ) -> Option<(usize, Point2<f64>)> {
-        // Waypoints: x, the segment's targets, the site. Leg l holds `l` targets before it.
-        let mut way = Vec::with_capacity(self.in_segment + 2);
-        way.push(x);
-        way.extend((0..self.in_segment).map(|i| self.target_pos(i)));
-        way.push(site);
-        let mut probe = self.clone();
-        for l in (0..way.len() - 1).rev() {
-            let (from, to) = (way[l], way[l + 1]);
+        let way = |l: usize| match l {
+            0 => x,
+            l if l <= self.in_segment => self.target_pos(l - 1),
+            _ => site,
+        };
+        // Leg l runs from way(l) to way(l + 1) with l targets before it.
+        for l in (0..=self.in_segment).rev() {
+            let (from, to) = (way(l), way(l + 1));
+            if self.path_ticks_through(l, x, from) > max_ticks {
+                continue;
+            }
             let len = (to - from).norm();
-            probe.hold(l);
+            let point =
+                |j: i64| from + (to - from) * ((j as f64 * self.ticks.step_m).min(len) / len);
             let steps = self.ticks.flight(len);
-            for j in (1..=steps).rev() {
-                let d = (j as f64 * self.ticks.step_m).min(len);
-                let p = from + (to - from) * (d / len);
-                if fits(&probe, p) {
-                    return Some((l, p));
+            // The furthest step still within `max_ticks` (binary search: ticks grow with j).
+            let (mut lo, mut hi) = (0, steps);
+            while lo < hi {
+                let mid = (lo + hi + 1) / 2;
+                if self.path_ticks_through(l, x, point(mid)) <= max_ticks {
+                    lo = mid;
+                } else {
+                    hi = mid - 1;
+                }
+            }
+            for j in (1..=lo).rev() {
+                if fits(l, point(j)) {
+                    return Some((l, point(j)));
                 }
             }
             // The leg's start itself: a target (l >= 1) processed before landing on it.
-            if l >= 1 && fits(&probe, from) {
+            if l >= 1 && fits(l, from) {
                 return Some((l, from));
             }
         }
@@ -266,4 +308,95 @@ fn project(p: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> Point2<f64> {
         return a;
     }
     a + ab * ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::paper_like;
+    use crate::segment::{SegmentOptions, plan_mission};
+    use proptest::prelude::*;
+
+    fn cursor(points: &[(f64, f64)]) -> SegmentCursor {
+        let params = paper_like(points.iter().map(|&(x, y)| Point2::new(x, y)).collect());
+        let plan = plan_mission(&params, SegmentOptions::default()).expect("plannable");
+        SegmentCursor::new(&params, plan, TickModel::new(&params.uav, 0.05))
+    }
+
+    /// Flight ticks through the first `a` targets, leg by leg from scratch.
+    fn direct(c: &SegmentCursor, a: usize, x: Point2<f64>, site: Point2<f64>) -> i64 {
+        let mut way = vec![x];
+        way.extend((0..a).map(|i| c.target_pos(i)));
+        way.push(site);
+        way.windows(2)
+            .map(|w| c.ticks.flight((w[1] - w[0]).norm()))
+            .sum()
+    }
+
+    /// The walk back without pruning: every tick of every leg, from the far end.
+    fn walk_all(
+        c: &SegmentCursor,
+        x: Point2<f64>,
+        site: Point2<f64>,
+        fits: &dyn Fn(usize, Point2<f64>) -> bool,
+    ) -> Option<(usize, Point2<f64>)> {
+        let mut way = vec![x];
+        way.extend((0..c.in_segment).map(|i| c.target_pos(i)));
+        way.push(site);
+        for l in (0..way.len() - 1).rev() {
+            let (from, to) = (way[l], way[l + 1]);
+            let len = (to - from).norm();
+            for j in (1..=c.ticks.flight(len)).rev() {
+                let p = from + (to - from) * ((j as f64 * c.ticks.step_m).min(len) / len);
+                if fits(l, p) {
+                    return Some((l, p));
+                }
+            }
+            if l >= 1 && fits(l, from) {
+                return Some((l, from));
+            }
+        }
+        None
+    }
+
+    proptest! {
+        /// Holding, cutting and finishing targets in any order leaves the tick counts equal to
+        /// a count from scratch, and the pruned walk back finds what the full one finds.
+        #[test]
+        fn counts_and_walk_back_match_a_count_from_scratch(
+            points in prop::collection::vec((0.0..50.0f64, 0.0..50.0f64), 2..12),
+            ops in prop::collection::vec((0usize..3, 0usize..12), 1..20),
+            max_ticks in 0i64..600,
+            ugv_every in 1usize..7,
+        ) {
+            let mut c = cursor(&points);
+            let x = Point2::new(25.0, 25.0);
+            for (op, k) in ops {
+                match op {
+                    0 => c.hold(k.min(c.remaining.len())),
+                    1 => c.cut_to(k.min(c.in_segment)),
+                    _ if c.in_segment > 0 => c.pop_front(),
+                    _ => {}
+                }
+                let site = c.site;
+                for a in 0..=c.in_segment {
+                    prop_assert_eq!(c.path_ticks_through(a, x, site), direct(&c, a, x, site));
+                }
+                if c.in_segment > 0 {
+                    let (a, _) = c.reach(max_ticks);
+                    let first = (1..=c.in_segment).filter(|&b| c.prefix(b) <= max_ticks).count();
+                    prop_assert_eq!(a, first);
+                }
+                // A fit that knows the UAV bound and an arbitrary other condition.
+                let fits = |a: usize, p: Point2<f64>| {
+                    c.path_ticks_through(a, x, p) <= max_ticks
+                        && ((p.x * 7.0 + p.y * 3.0) as usize).is_multiple_of(ugv_every)
+                };
+                prop_assert_eq!(
+                    c.furthest_feasible(x, site, max_ticks, &fits),
+                    walk_all(&c, x, site, &fits)
+                );
+            }
+        }
+    }
 }

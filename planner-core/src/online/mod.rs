@@ -274,7 +274,7 @@ impl OnlinePlanner {
         let mut new_site = None;
         if let Some(done) = view.processing_done
             && self.cursor.remaining.front() == Some(&done)
-            && self.cursor.in_segment >= 1
+            && self.cursor.in_segment() >= 1
         {
             self.learner.finished(done, self.ticks.burn);
             self.processing = None;
@@ -361,7 +361,7 @@ impl OnlinePlanner {
         new_site: &mut Option<SiteMessage>,
     ) -> UavAction {
         let x = view.position;
-        if self.cursor.in_segment == 0 {
+        if self.cursor.in_segment() == 0 {
             return self.to_site(x);
         }
         let front = self.cursor.target_pos(0);
@@ -402,7 +402,7 @@ impl OnlinePlanner {
             // Cases 2 and 3: the site follows the UAV back to where the budget still reaches.
             let (a, point) = self.cursor.reach(budget);
             if self.ugv_arrival(point) <= budget {
-                self.defer(a..self.cursor.in_segment, events);
+                self.defer(a..self.cursor.in_segment(), events);
                 self.cursor.cut_to(a);
                 *new_site = Some(self.move_site(point, SiteReason::Backtrack, events));
                 self.learner.processing(target);
@@ -416,22 +416,22 @@ impl OnlinePlanner {
             events.push(PlannerEvent::ProcessingSkipped { target });
         }
         self.deviated = true;
-        self.defer(0..self.cursor.in_segment, events);
+        self.defer(0..self.cursor.in_segment(), events);
         self.abandoned[target] += 1;
         self.learner.abandoned(target, self.params.on_abandon);
         if self.dedicated {
             self.dedicated_failures[target] += 1;
         }
         self.dedicated = false;
-        self.cursor.in_segment = 0;
+        self.cursor.hold(0);
         self.to_site(view.position)
     }
 
     /// Beyond the radio's bound: give up the segment (without counting it against its targets,
     /// whose costs did not cause it) and head for the last site the UGV acknowledged.
     fn fall_back(&mut self, events: &mut Vec<PlannerEvent>, new_site: &mut Option<SiteMessage>) {
-        self.defer(0..self.cursor.in_segment, events);
-        self.cursor.in_segment = 0;
+        self.defer(0..self.cursor.in_segment(), events);
+        self.cursor.hold(0);
         self.dedicated = false;
         let to = self.link.acked_site();
         *new_site = Some(self.move_site(to, SiteReason::Fallback, events));
@@ -477,7 +477,7 @@ impl OnlinePlanner {
             if !exhausted {
                 break;
             }
-            self.cursor.remaining.pop_front();
+            self.cursor.give_up_front();
             events.push(PlannerEvent::TargetUnserviceable {
                 target: t,
                 attempts: self.abandoned[t],
@@ -519,13 +519,14 @@ impl OnlinePlanner {
         self.cursor.hold(in_segment);
         let budget = self.ticks.airborne(view.fuel - self.ticks.burn);
         let first_flight = if self.dedicated { 0 } else { 1 };
-        let fits = |c: &SegmentCursor, site: Point2<f64>| {
-            let mut k = c.path_ticks_to(x, site);
+        let fits = |a: usize, site: Point2<f64>| {
+            let mut k = self.cursor.path_ticks_through(a, x, site);
             k -= first_flight.min(k);
             k <= budget && self.ugv_arrival(site) <= budget
         };
-        if self.policy.replans() && !fits(&self.cursor, site) {
-            let Some((a, p)) = self.cursor.furthest_feasible(x, site, &fits) else {
+        if self.policy.replans() && !fits(in_segment, site) {
+            let max_ticks = budget.saturating_add(first_flight);
+            let Some((a, p)) = self.cursor.furthest_feasible(x, site, max_ticks, &fits) else {
                 events.push(PlannerEvent::Abort {
                     reason: format!(
                         "segment {}: no refuel site ahead of ({:.2}, {:.2}) is reachable by both vehicles",
