@@ -3,6 +3,8 @@
 //! order, faults and barrier: only the transport is missing.
 
 use planner_core::PlanError;
+use planner_core::optimum::Optimum;
+use planner_core::policy::Oracle;
 use protocol::driver::{Agent, AgentDriver};
 use protocol::wire::Mode;
 use std::time::Instant;
@@ -20,6 +22,17 @@ pub struct Lockstep {
 impl Lockstep {
     /// Builds the world and the agents (the UAV runs Phase 1 here) and logs `mission_start`.
     pub fn new(scenario: &Scenario, sink: &mut dyn EventSink) -> Result<Self, PlanError> {
+        Self::with_optimum(scenario, sink, None)
+    }
+
+    /// As [`Lockstep::new`], with the optimum on the mission's tour for its hidden costs if the
+    /// caller has it (a study's reference): `clairvoyant` then flies it without computing it
+    /// again. Every other policy ignores it.
+    pub fn with_optimum(
+        scenario: &Scenario,
+        sink: &mut dyn EventSink,
+        optimum: Option<&Optimum>,
+    ) -> Result<Self, PlanError> {
         let mut world = WorldDriver::new(scenario, Mode::Lockstep);
         let spec = world.spec().clone();
         // The oracle input: only `clairvoyant` gets the hidden costs, and only here.
@@ -29,7 +42,8 @@ impl Lockstep {
             .policy
             .needs_oracle()
             .then(|| scenario.draw_costs());
-        let uav = UavCore::with_oracle(&spec, oracle.as_deref())?;
+        let oracle = oracle.as_deref().map(|costs| Oracle { costs, optimum });
+        let uav = UavCore::with_oracle(&spec, oracle)?;
         let ugv = UgvCore::from_spec(&spec).expect("a UGV agent takes any spec");
         world.start(sink);
         while world.poll_out().is_some() {}
@@ -93,7 +107,16 @@ impl Lockstep {
 
 /// Runs one mission to its end. Fails only when the scenario cannot be planned.
 pub fn run_mission(scenario: &Scenario, sink: &mut dyn EventSink) -> Result<Summary, PlanError> {
-    let mut m = Lockstep::new(scenario, sink)?;
+    run_mission_with(scenario, sink, None)
+}
+
+/// As [`run_mission`], with the optimum a caller already has (see [`Lockstep::with_optimum`]).
+pub fn run_mission_with(
+    scenario: &Scenario,
+    sink: &mut dyn EventSink,
+    optimum: Option<&Optimum>,
+) -> Result<Summary, PlanError> {
+    let mut m = Lockstep::with_optimum(scenario, sink, optimum)?;
     while !m.tick(sink, None) {}
     Ok(m.summary())
 }

@@ -3,7 +3,7 @@
 use crate::cli::PlanArgs;
 use crate::exit::{CliError, EXIT_OK};
 use crate::input::load_scenario;
-use planner_core::policy::{phase1_budget, phase1_plan};
+use planner_core::policy::{Oracle, phase1_budget, phase1_plan};
 use planner_core::{Plan, SegmentOptions};
 use world_sim::Scenario;
 
@@ -20,8 +20,13 @@ pub fn run(args: &PlanArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError
         |e: planner_core::PlanError| CliError::Input(format!("{}: {e}", args.scenario.display()));
     let budget = phase1_budget(&scenario.params, Some(&oracle))
         .map_err(|e| fail(planner_core::PlanError::from(e)))?;
-    let plan =
-        phase1_plan(&scenario.params, options, scenario.sim.dt, Some(&oracle)).map_err(fail)?;
+    let plan = phase1_plan(
+        &scenario.params,
+        options,
+        scenario.sim.dt,
+        Some(Oracle::costs(&oracle)),
+    )
+    .map_err(fail)?;
     let budgets = segment_budgets(&plan, &budget);
     if args.json {
         writeln!(out, "{}", plan_json(&plan, &budgets))?;

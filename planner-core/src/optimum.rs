@@ -90,7 +90,7 @@ pub fn lower_bound(params: &MissionParams, tour_length_m: f64, costs: &[f64]) ->
 }
 
 /// The optimum over the tour `depot -> order -> depot`, flown either way, with `costs[t]` the
-/// true cost of target `t` (fuel units).
+/// true cost of target `t` (fuel units). The tour given the other way round gives the same.
 pub fn optimum(
     params: &MissionParams,
     order: &[usize],
@@ -98,7 +98,14 @@ pub fn optimum(
     options: OptimumOptions,
 ) -> Result<Optimum, OptimumError> {
     check(params, order, costs, options)?;
-    let forward = TourPath::new(params.depot, &params.targets, order);
+    // One way round, whichever way the tour is given, so both give the same optimum bit for
+    // bit (arcs summed the other way round differ in the last bits).
+    let canonical: Vec<usize> = if order.first() > order.last() {
+        order.iter().rev().copied().collect()
+    } else {
+        order.to_vec()
+    };
+    let forward = TourPath::new(params.depot, &params.targets, &canonical);
     let backward = forward.reversed();
     let a = Programme::new(params, &forward, costs, options)?.solve();
     let b = Programme::new(params, &backward, costs, options)?.solve();

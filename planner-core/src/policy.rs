@@ -6,7 +6,7 @@
 //! and, for `tether`, that the remaining tour is cut afresh at every rendezvous. docs/policies.md
 //! has the comparison.
 
-use crate::optimum::{self, OptimumOptions};
+use crate::optimum::{self, Optimum, OptimumOptions};
 use crate::params::MissionParams;
 use crate::plan::Plan;
 pub use crate::planner_params::{PlannerParams, Policy, PolicyError, UnknownPolicy};
@@ -58,26 +58,50 @@ pub fn phase1_budget(
     Ok(cap_budget(params, raw))
 }
 
+/// What only `clairvoyant` is handed: the true costs (fuel units, scenario order) and, when the
+/// caller has already computed it (a study's reference), the optimum for those costs at the
+/// default spacing and the mission's tick, so Phase 1 need not compute it again.
+#[derive(Debug, Clone, Copy)]
+pub struct Oracle<'a> {
+    pub costs: &'a [f64],
+    pub optimum: Option<&'a Optimum>,
+}
+
+impl<'a> Oracle<'a> {
+    /// The true costs alone: Phase 1 computes the optimum itself.
+    pub fn costs(costs: &'a [f64]) -> Self {
+        Self {
+            costs,
+            optimum: None,
+        }
+    }
+}
+
 /// Phase 1 for the spec's policy: the TSP tour (seeded by `options`) cut with the policy's
 /// budgets; for `clairvoyant` (handed the true costs in `oracle`), the optimum's sites on that
-/// tour at `dt` s per tick (`optimum::optimum`), or the cut with the true costs as budgets when
-/// the optimum has no plan the online planner flies.
+/// tour at `dt` s per tick (`optimum::optimum`, or the oracle's own if it was computed on this
+/// tour, either way round: the optimum does not depend on the way it is given), or the cut
+/// with the true costs as budgets when the optimum has no plan the online planner flies.
 pub fn phase1_plan(
     params: &MissionParams,
     options: SegmentOptions,
     dt: f64,
-    oracle: Option<&[f64]>,
+    oracle: Option<Oracle>,
 ) -> Result<Plan, PlanError> {
-    let budget = phase1_budget(params, oracle)?;
+    let budget = phase1_budget(params, oracle.map(|o| o.costs))?;
     let cut = plan_mission_budgeted(params, options, &budget)?;
-    let (Policy::Clairvoyant, Some(costs)) = (params.planner.policy, oracle) else {
+    let (Policy::Clairvoyant, Some(oracle)) = (params.planner.policy, oracle) else {
         return Ok(cut);
     };
-    let o = OptimumOptions {
-        spacing_m: optimum::DEFAULT_SPACING_M,
-        dt,
-    };
-    let best = optimum::optimum(params, &cut.order, costs, o).ok();
+    let on_tour = |x: &&Optimum| x.order == cut.order || x.order.iter().rev().eq(&cut.order);
+    let given = oracle.optimum.filter(on_tour).cloned();
+    let best = given.or_else(|| {
+        let o = OptimumOptions {
+            spacing_m: optimum::DEFAULT_SPACING_M,
+            dt,
+        };
+        optimum::optimum(params, &cut.order, oracle.costs, o).ok()
+    });
     Ok(best
         .and_then(|x| optimum::plan_of(params, &x))
         .unwrap_or(cut))

@@ -1,7 +1,7 @@
 //! The UAV agent's state machine: see the crate documentation.
 
 use planner_core::online::{OnlinePlanner, UgvReport};
-use planner_core::policy::phase1_plan;
+use planner_core::policy::{Oracle, phase1_plan};
 use planner_core::{Plan, PlanError, SegmentOptions};
 use protocol::{MissionSpec, SiteUpdate, UavCommand, UavObservation, UgvStatus};
 
@@ -27,7 +27,7 @@ impl UavAgent {
         spec: MissionSpec,
         dt: f64,
         seed: u64,
-        oracle: Option<&[f64]>,
+        oracle: Option<Oracle>,
     ) -> Result<Self, PlanError> {
         planner_core::online::check_online(&spec, dt)?;
         let options = SegmentOptions {

@@ -3,6 +3,7 @@
 
 use crate::agent::UavAgent;
 use planner_core::online::UavAction;
+use planner_core::policy::Oracle;
 use planner_core::{Plan, PlanError};
 use protocol::driver::Agent;
 use protocol::faults::Link;
@@ -18,7 +19,7 @@ pub struct UavCore {
 impl UavCore {
     /// As [`Agent::from_spec`], handed the true processing costs for the `clairvoyant` policy:
     /// only the in-process engine has them to give.
-    pub fn with_oracle(spec: &SpecMsg, oracle: Option<&[f64]>) -> Result<Self, PlanError> {
+    pub fn with_oracle(spec: &SpecMsg, oracle: Option<Oracle>) -> Result<Self, PlanError> {
         let agent = UavAgent::with_oracle(spec.spec.clone(), spec.dt, spec.seed, oracle)?;
         Ok(Self {
             agent,

@@ -27,10 +27,12 @@ use scenario::mission_toml;
 use study::Study;
 
 use crate::cli::{Cli, Command, SweepArgs};
-use crate::engine::run_mission;
+use crate::engine::run_mission_with;
 use crate::exit::{CliError, EXIT_OK};
+use crate::optimum_cmd::Reference;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
+use planner_core::optimum;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -134,7 +136,7 @@ pub(crate) fn fly_all(
         .progress_chars("=> "),
     );
     // One optimum per mission, whichever policy's run gets there first.
-    let references: Vec<OnceLock<(f64, f64)>> =
+    let references: Vec<OnceLock<Option<Reference>>> =
         (0..grid.missions()).map(|_| OnceLock::new()).collect();
     let per = grid.policies.len();
     let records = pool.install(|| {
@@ -417,30 +419,37 @@ pub fn notes(grid: &Grid) -> Vec<String> {
 }
 
 /// Flies one run (a mission the planner refuses is a failed run, not an error); `reference`
-/// holds the mission's optimum and lower bound once any of its runs computed them.
-fn fly(grid: &Grid, r: &RunSpec, reference: &OnceLock<(f64, f64)>) -> Result<Record, String> {
+/// holds the mission's optimum and lower bound (`None`: the mission has no tour) once any of
+/// its runs computed them. `clairvoyant` flies that optimum when it was computed at the spacing
+/// its Phase 1 uses, instead of computing it again.
+fn fly(
+    grid: &Grid,
+    r: &RunSpec,
+    reference: &OnceLock<Option<Reference>>,
+) -> Result<Record, String> {
     let text = mission_toml(grid, &r.cell, r.seed_index, r.seed, r.policy);
     let scenario = Scenario::from_toml_str(&text, &scenario::file_name(&r.cell, r.seed_index))
         .map_err(|e| e.to_string())?;
-    let summary = match run_mission(&scenario, &mut NullSink) {
+    let reference = reference
+        .get_or_init(|| crate::optimum_cmd::reference(&scenario, grid.optimum_spacing).ok());
+    let shared = reference
+        .as_ref()
+        .filter(|_| grid.optimum_spacing == optimum::DEFAULT_SPACING_M)
+        .and_then(|x| x.optimum.as_ref());
+    let summary = match run_mission_with(&scenario, &mut NullSink, shared) {
         Ok(s) => s,
         Err(e) => world_sim::Summary::unplannable(scenario.params.targets.len(), e.to_string()),
     };
-    let reference = *reference.get_or_init(|| {
-        match crate::optimum_cmd::reference(&scenario, grid.optimum_spacing) {
-            Ok(x) => (
-                x.optimum.map_or(f64::NAN, |o| o.mission_time),
-                x.lower_bound,
-            ),
-            Err(_) => (f64::NAN, f64::NAN),
-        }
+    let times = reference.as_ref().map_or((f64::NAN, f64::NAN), |x| {
+        let best = x.optimum.as_ref().map_or(f64::NAN, |o| o.mission_time);
+        (best, x.lower_bound)
     });
     Ok(Record::new(
         r,
         grid.fixed.area,
         grid.fixed.dt,
         &summary,
-        reference,
+        times,
     ))
 }
 

@@ -95,6 +95,21 @@ fn the_optimum_is_above_the_lower_bound_and_one_tank_needs_no_stop() {
 }
 
 #[test]
+fn the_tour_either_way_round_gives_the_same_optimum() {
+    let mut rng = SplitMix64::new(29);
+    for _ in 0..40 {
+        let (p, costs) = random_mission(&mut rng);
+        let o = OptimumOptions {
+            spacing_m: DEFAULT_SPACING_M,
+            dt: 0.1,
+        };
+        let ahead = optimum(&p, &[2, 0, 1], &costs, o);
+        let back = optimum(&p, &[1, 0, 2], &costs, o);
+        assert_eq!(ahead, back, "{p:?} {costs:?}");
+    }
+}
+
+#[test]
 fn bad_input_is_refused() {
     let p = paper_like(vec![Point2::new(30.0, 25.0)]);
     let o = |spacing_m, dt| OptimumOptions { spacing_m, dt };
