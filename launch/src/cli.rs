@@ -256,6 +256,14 @@ pub struct SweepArgs {
     /// optimum --spacing) [default: 0.25].
     #[arg(long, value_name = "M", value_parser = positive_metres, conflicts_with = "merge")]
     pub optimum_spacing: Option<f64>,
+    /// `tether`'s cut margin for every mission (planner.tether_margin; docs/policies.md)
+    /// [default: the file's, else 1.3].
+    #[arg(long, value_name = "X", conflicts_with = "merge")]
+    pub tether_margin: Option<f64>,
+    /// `tether`'s budget multiple for moving the site on, for every mission
+    /// (planner.tether_extend; 0: never) [default: the file's, else 0].
+    #[arg(long, value_name = "X", conflicts_with = "merge")]
+    pub tether_extend: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,

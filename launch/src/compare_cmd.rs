@@ -23,6 +23,7 @@ pub fn run(args: &CompareArgs, out: &mut dyn std::io::Write) -> Result<u8, CliEr
         policy: None,
         expected_cost: args.expected_cost,
         reserve_per_target: args.reserve_per_target,
+        ..Default::default()
     }
     .apply(&mut probe)
     .map_err(CliError::Input)?;

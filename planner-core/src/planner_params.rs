@@ -85,6 +85,13 @@ pub struct PlannerParams {
     pub expected_cost: Option<f64>,
     /// Fuel units Phase 1 budgets for every target under `reserve`.
     pub reserve_per_target: Option<f64>,
+    /// `tether`: the multiple of its cost estimate budgeted per target when it cuts the tour
+    /// (default [`crate::policy::TETHER_MARGIN`]).
+    pub tether_margin: Option<f64>,
+    /// `tether`: the multiple of its cost estimate budgeted per target ahead when a target
+    /// finishes under budget and the site moves on (default [`crate::policy::TETHER_EXTEND`]:
+    /// 0, the site never moves on).
+    pub tether_extend: Option<f64>,
 }
 
 #[derive(Debug, Error, PartialEq)]
@@ -105,6 +112,16 @@ pub enum PolicyError {
 }
 
 impl PlannerParams {
+    /// `tether`'s cut margin, declared or the default.
+    pub fn tether_margin(&self) -> f64 {
+        self.tether_margin.unwrap_or(crate::policy::TETHER_MARGIN)
+    }
+
+    /// `tether`'s budget multiple for moving the site on, declared or the default.
+    pub fn tether_extend(&self) -> f64 {
+        self.tether_extend.unwrap_or(crate::policy::TETHER_EXTEND)
+    }
+
     /// The reserve `reserve` budgets per target: declared, else twice the expected cost.
     pub fn reserve(&self) -> Option<f64> {
         self.reserve_per_target

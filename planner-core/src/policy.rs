@@ -19,6 +19,14 @@ use crate::segment::{PlanError, SegmentOptions, plan_mission_budgeted};
 /// time against `paper`.
 pub const TETHER_MARGIN: f64 = 1.3;
 
+/// `tether` can move the site on along the tour when a target finishes under budget, as far as
+/// both vehicles reach with `planner.tether_extend` times the cost estimate budgeted for each
+/// target ahead. Off by default (0): on two tuning grids it shortens missions on average (2 at
+/// its best, docs/policies.md), but it lengthens the paper mission with its prior from 211.2 s
+/// to 239.6 s and the worst missions of a lognormal grid, by a restart where a moved-on site
+/// left the UGV too far to follow a backtrack.
+pub const TETHER_EXTEND: f64 = 0.0;
+
 /// `tether` re-cuts the tour ahead when its cost estimate moved by more than this share since
 /// the last cut (or the site left the plan).
 pub const RECUT_CHANGE: f64 = 0.1;
@@ -43,7 +51,7 @@ pub fn phase1_budget(
     let raw: Vec<f64> = match p.policy {
         Policy::Paper | Policy::Offline => vec![0.0; n],
         Policy::Reserve => vec![p.reserve().unwrap_or(0.0); n],
-        Policy::Tether => vec![p.expected_cost.unwrap_or(0.0) * TETHER_MARGIN; n],
+        Policy::Tether => vec![p.expected_cost.unwrap_or(0.0) * p.tether_margin(); n],
         Policy::Clairvoyant => {
             let costs = oracle.ok_or(PolicyError::NoOracle)?;
             if costs.len() != n {

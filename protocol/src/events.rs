@@ -89,7 +89,8 @@ pub enum Event {
         max_time: f64,
         depot: [f64; 2],
         targets: Vec<[f64; 2]>,
-        uav: UavSpecLog,
+        /// Boxed: this line is written once, and every other event is as small as the largest.
+        uav: Box<UavSpecLog>,
         ugv: UgvSpecLog,
         rendezvous_radius: f64,
         on_abandon: AbandonRule,
@@ -111,6 +112,12 @@ pub enum Event {
         /// Fuel units Phase 1 sets aside per target under `reserve`, if declared.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         reserve_per_target: Option<f64>,
+        /// `tether`'s cut margin, if declared.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tether_margin: Option<f64>,
+        /// `tether`'s budget multiple for moving the site on, if declared.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tether_extend: Option<f64>,
     },
     Plan {
         segments: Vec<PlanSegment>,

@@ -170,6 +170,65 @@ fn bad_policy_input_is_a_usage_error() {
         "{}",
         stderr(&o)
     );
+    let o = tether!(&["sim", "scenarios/paper.toml", "--tether-extend=-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--tether-extend"), "{}", stderr(&o));
+    let bad = write(
+        "bad-extend.toml",
+        &format!("{base}\n[planner]\ntether_margin = -0.5\n"),
+    );
+    let o = tether!(&["sim", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("planner.tether_margin"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// `tether` moving its site on: the log says so with reason `extend`, records the setting in
+/// `mission_start`, and passes the checker; off (the default), the log is the one without it.
+#[test]
+fn tether_moves_its_site_on_when_asked_and_its_log_checks() {
+    let dir = out_dir!("policies");
+    let fly = |name: &str, extra: &[&str]| {
+        let log = dir.join(name);
+        let mut args = vec![
+            "sim",
+            "scenarios/paper.toml",
+            "--policy",
+            "tether",
+            "--events",
+            log.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = tether!(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
+        assert_eq!(c.status.code(), Some(0), "{}{}", stdout(&c), stderr(&c));
+        (summary(&o), std::fs::read_to_string(&log).unwrap())
+    };
+    let (on, log) = fly("tether-extend.jsonl", &["--tether-extend", "2"]);
+    assert!(
+        log.lines().any(|l| l.contains(r#""reason":"extend""#)),
+        "no extend in {on}"
+    );
+    assert!(
+        log.lines()
+            .next()
+            .unwrap()
+            .contains(r#""tether_extend":2.0"#)
+    );
+    let (off, plain) = fly("tether-plain.jsonl", &[]);
+    assert!(!plain.contains(r#""reason":"extend""#));
+    assert!(!plain.lines().next().unwrap().contains("tether_extend"));
+    let (zero, _) = fly("tether-extend-0.jsonl", &["--tether-extend", "0"]);
+    assert_eq!(zero["mission_time"], off["mission_time"]);
+    // Without a prior, moving on shortens the paper mission (docs/policies.md).
+    assert!(
+        on["mission_time"].as_f64() < off["mission_time"].as_f64(),
+        "{on} {off}"
+    );
 }
 
 /// Counts occurrences of `needle`.

@@ -21,6 +21,15 @@ pub struct PolicyArgs {
     /// planner.reserve_per_target).
     #[arg(long, value_name = "FUEL")]
     pub reserve_per_target: Option<f64>,
+    /// `tether`: the multiple of its cost estimate budgeted per target when it cuts the tour
+    /// (overrides planner.tether_margin; default 1.3).
+    #[arg(long, value_name = "X")]
+    pub tether_margin: Option<f64>,
+    /// `tether`: move the site on after a target finished under budget, budgeting this multiple
+    /// of its cost estimate per target ahead; 0 never moves it on (overrides
+    /// planner.tether_extend; default 0).
+    #[arg(long, value_name = "X")]
+    pub tether_extend: Option<f64>,
 }
 
 impl PolicyArgs {
@@ -28,6 +37,17 @@ impl PolicyArgs {
     /// the caller knows whether it can give one). The error names the flag or field.
     pub fn apply(&self, scenario: &mut Scenario) -> Result<(), String> {
         let p = &mut scenario.params.planner;
+        for (flag, v, slot) in [
+            ("--tether-margin", self.tether_margin, &mut p.tether_margin),
+            ("--tether-extend", self.tether_extend, &mut p.tether_extend),
+        ] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(format!("{flag} must be a non-negative multiple, got {v}"));
+                }
+                *slot = Some(v);
+            }
+        }
         for (flag, v, slot) in [
             ("--expected-cost", self.expected_cost, &mut p.expected_cost),
             (
@@ -62,6 +82,12 @@ impl PolicyArgs {
         }
         if let Some(r) = self.reserve_per_target {
             out.extend(["--reserve-per-target".to_string(), r.to_string()]);
+        }
+        if let Some(m) = self.tether_margin {
+            out.extend(["--tether-margin".to_string(), m.to_string()]);
+        }
+        if let Some(x) = self.tether_extend {
+            out.extend(["--tether-extend".to_string(), x.to_string()]);
         }
         out
     }

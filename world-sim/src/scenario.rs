@@ -135,6 +135,8 @@ struct RawPlanner {
     policy: Option<Spanned<String>>,
     expected_cost: Option<Spanned<f64>>,
     reserve_per_target: Option<Spanned<f64>>,
+    tether_margin: Option<Spanned<f64>>,
+    tether_extend: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -517,6 +519,12 @@ fn read_planner(cx: &Ctx<'_>, raw: Option<&RawPlanner>) -> Result<PlannerParams,
     }
     if let Some(v) = &raw.reserve_per_target {
         p.reserve_per_target = Some(cx.non_negative("planner.reserve_per_target", v)?);
+    }
+    if let Some(v) = &raw.tether_margin {
+        p.tether_margin = Some(cx.non_negative("planner.tether_margin", v)?);
+    }
+    if let Some(v) = &raw.tether_extend {
+        p.tether_extend = Some(cx.non_negative("planner.tether_extend", v)?);
     }
     Ok(p)
 }

@@ -190,13 +190,13 @@ impl World {
                 max_time: self.max_time,
                 depot: [p.depot.x, p.depot.y],
                 targets: p.targets.iter().map(|t| [t.x, t.y]).collect(),
-                uav: UavSpecLog {
+                uav: Box::new(UavSpecLog {
                     speed: p.uav.speed,
                     fuel_capacity: p.uav.fuel_capacity,
                     fuel_per_metre: p.uav.fuel_per_metre,
                     reserve: p.uav.reserve,
                     refuel_time: p.uav.refuel_time,
-                },
+                }),
                 ugv: UgvSpecLog {
                     speed: p.ugv.speed,
                     turn_rate: p.ugv.turn_rate,
@@ -210,6 +210,8 @@ impl World {
                 policy: p.planner.policy,
                 expected_cost: p.planner.expected_cost,
                 reserve_per_target: p.planner.reserve_per_target,
+                tether_margin: p.planner.tether_margin,
+                tether_extend: p.planner.tether_extend,
             },
         );
     }

@@ -142,6 +142,9 @@ impl FileBase {
         if let Some(r) = reserve {
             set(&mut t, "planner", "reserve_per_target", Value::Float(r));
         }
+        for (field, _, v) in fixed.tether.given() {
+            set(&mut t, "planner", field, Value::Float(v));
+        }
         let mut out = format!(
             "# tether study mission from {} (seed {seed}, policy {policy})\n",
             self.path.display()

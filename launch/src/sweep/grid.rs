@@ -112,6 +112,30 @@ pub struct Fixed {
     pub prior: Prior,
     /// The base file's `seed`, mixed into every mission's seed (`None` for the built-in square).
     pub base_seed: Option<u64>,
+    /// `planner.tether_margin` and `planner.tether_extend` for every mission (`--tether-margin`,
+    /// `--tether-extend`; `None`: the file's, or the default). Not in the seed: an ablation
+    /// flies the same missions.
+    pub tether: TetherKnobs,
+}
+
+/// `tether`'s constants as a study sets them (docs/policies.md).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TetherKnobs {
+    pub margin: Option<f64>,
+    pub extend: Option<f64>,
+}
+
+impl TetherKnobs {
+    /// The knobs as `(planner field, flag, value)`, those set only.
+    pub fn given(&self) -> Vec<(&'static str, &'static str, f64)> {
+        [
+            ("tether_margin", "--tether-margin", self.margin),
+            ("tether_extend", "--tether-extend", self.extend),
+        ]
+        .into_iter()
+        .filter_map(|(field, flag, v)| v.map(|v| (field, flag, v)))
+        .collect()
+    }
 }
 
 /// The axes of a study.
@@ -441,6 +465,7 @@ mod tests {
             dt: 0.1,
             prior: Prior::None,
             base_seed: None,
+            tether: TetherKnobs::default(),
         };
         let seeds: Vec<u64> = CostModel::ALL
             .iter()
@@ -480,6 +505,7 @@ mod tests {
                 dt: 0.1,
                 prior: Prior::Bias(1.0),
                 base_seed: None,
+                tether: TetherKnobs::default(),
             },
             base: None,
         };

@@ -254,6 +254,10 @@ pub fn grid_with_priors(
         dt,
         prior,
         base_seed,
+        tether: grid::TetherKnobs {
+            margin: args.tether_margin,
+            extend: args.tether_extend,
+        },
     };
     check_fixed(&fixed)?;
     let seeds = args.seeds.unwrap_or(10);
@@ -279,6 +283,11 @@ pub fn grid_with_priors(
 }
 
 fn check_fixed(f: &Fixed) -> Result<(), String> {
+    for (_, flag, v) in f.tether.given() {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(format!("{flag} must be a non-negative multiple, got {v}"));
+        }
+    }
     if let Prior::Bias(b) = f.prior
         && !(b.is_finite() && b >= 0.0)
     {
@@ -500,7 +509,7 @@ pub fn canonical_command(g: &Grid) -> String {
             policies,
             g.fixed.area,
             g.fixed.dt,
-            prior_flag(g.fixed.prior) + &optimum_spacing_flag(g),
+            prior_flag(g.fixed.prior) + &optimum_spacing_flag(g) + &tether_flags(g),
         );
     };
     let given = base.given;
@@ -526,7 +535,18 @@ pub fn canonical_command(g: &Grid) -> String {
     }
     s.push_str(&prior_flag(g.fixed.prior));
     s.push_str(&optimum_spacing_flag(g));
+    s.push_str(&tether_flags(g));
     s
+}
+
+/// ` --tether-margin X --tether-extend Y`, those given only.
+fn tether_flags(g: &Grid) -> String {
+    g.fixed
+        .tether
+        .given()
+        .iter()
+        .map(|(_, flag, v)| format!(" {flag} {v}"))
+        .collect()
 }
 
 /// ` --cost-model A,B`, or nothing for the default (uniform, or a base file's own model), so

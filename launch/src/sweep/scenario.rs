@@ -188,6 +188,9 @@ pub fn scenario_toml(
             "expected_cost = {expected:?}\nreserve_per_target = {reserve:?}"
         );
     }
+    for (field, _, v) in fixed.tether.given() {
+        let _ = writeln!(s, "{field} = {v:?}");
+    }
     let _ = writeln!(s, "\n[sim]\ndt = {:?}\nmax_time = {max_time:?}", fixed.dt);
     s
 }

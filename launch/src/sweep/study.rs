@@ -60,6 +60,12 @@ pub struct GridAxes {
     /// The first seed index (`--seed-offset`); absent when 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed_offset: Option<u32>,
+    /// `--tether-margin`; absent when not given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tether_margin: Option<f64>,
+    /// `--tether-extend`; absent when not given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tether_extend: Option<f64>,
 }
 
 impl Study {
@@ -89,6 +95,8 @@ impl Study {
                     .cost_models_given()
                     .map(|m| m.iter().map(|m| m.as_str().to_string()).collect()),
                 seed_offset: (g.seed_offset != 0).then_some(g.seed_offset),
+                tether_margin: g.fixed.tether.margin,
+                tether_extend: g.fixed.tether.extend,
             },
             seeds: g.seeds,
             shard: (shard != Shard::WHOLE).then(|| format!("{}/{}", shard.k, shard.n)),

@@ -242,6 +242,64 @@ impl SegmentCursor {
         None
     }
 
+    /// Walks on from the site along the tour (through the targets after the segment, toward
+    /// the depot), one tick of flight at a time, and returns the furthest point beyond the site
+    /// that the UAV at `x` reaches within `max_ticks`, counting `work` ticks for every target
+    /// before the point that it has not processed (the segment's and those it would take on),
+    /// and that `fits`; with how many targets lie before it. `None` when nothing beyond the
+    /// site qualifies. Stops at the first leg the UAV cannot start.
+    pub fn furthest_ahead(
+        &self,
+        x: Point2<f64>,
+        max_ticks: i64,
+        work: i64,
+        fits: &dyn Fn(Point2<f64>) -> bool,
+    ) -> Option<(usize, Point2<f64>)> {
+        let m = self.remaining.len();
+        let a0 = self.in_segment;
+        let way = |l: usize| if l == 0 { x } else { self.target_pos(l - 1) };
+        // Flight ticks from x to the start of leg l (leg l ends at target l, or the depot).
+        let mut flown = self.path_ticks_through(a0, x, way(a0));
+        let mut best = None;
+        for l in a0..=m {
+            let (from, to) = (
+                way(l),
+                if l < m {
+                    self.target_pos(l)
+                } else {
+                    self.depot
+                },
+            );
+            let room = max_ticks - flown - l as i64 * work;
+            if room < 0 {
+                break;
+            }
+            let len = (to - from).norm();
+            // Points on the leg before the site are not ahead of it.
+            let skip = if l == a0 {
+                (self.site - from).norm()
+            } else {
+                -1.0
+            };
+            let steps = self.ticks.flight(len).min(room);
+            for j in (1..=steps).rev() {
+                let d = (j as f64 * self.ticks.step_m).min(len);
+                if d <= skip + AT_POINT_M {
+                    break;
+                }
+                let p = from + (to - from) * (d / len);
+                if fits(p) {
+                    best = Some((l, p));
+                    break;
+                }
+            }
+            if l < m {
+                flown += self.ticks.flight(len);
+            }
+        }
+        best
+    }
+
     /// The segmentation from the current segment on, for the log.
     pub fn outlook(&self, x: Point2<f64>) -> Vec<PlannedSegment> {
         let mut out = vec![PlannedSegment {
@@ -359,7 +417,65 @@ mod tests {
         None
     }
 
+    /// The walk on without shortcuts: every tick of every leg from the site to the depot.
+    fn ahead_all(
+        c: &SegmentCursor,
+        x: Point2<f64>,
+        max_ticks: i64,
+        work: i64,
+        fits: &dyn Fn(Point2<f64>) -> bool,
+    ) -> Option<(usize, Point2<f64>)> {
+        let m = c.remaining.len();
+        let mut way = vec![x];
+        way.extend((0..m).map(|i| c.target_pos(i)));
+        way.push(c.depot);
+        let mut best = None;
+        for l in c.in_segment..=m {
+            let (from, to) = (way[l], way[l + 1]);
+            let len = (to - from).norm();
+            for j in 1..=c.ticks.flight(len) {
+                let d = (j as f64 * c.ticks.step_m).min(len);
+                let p = from + (to - from) * (d / len);
+                let ahead = l > c.in_segment || d > (c.site - from).norm() + AT_POINT_M;
+                let mut k: Vec<Point2<f64>> = way[..=l].to_vec();
+                k.push(p);
+                let flown: i64 = k
+                    .windows(2)
+                    .map(|w| c.ticks.flight((w[1] - w[0]).norm()))
+                    .sum();
+                if ahead && flown + l as i64 * work <= max_ticks && fits(p) {
+                    best = Some((l, p));
+                }
+            }
+        }
+        best
+    }
+
     proptest! {
+        /// The walk on from the site finds the furthest point a full scan finds.
+        #[test]
+        fn the_walk_on_finds_the_furthest_point_a_full_scan_finds(
+            points in prop::collection::vec((0.0..50.0f64, 0.0..50.0f64), 2..8),
+            hold in 0usize..8,
+            max_ticks in 0i64..700,
+            work in 0i64..60,
+            ugv_every in 1usize..5,
+        ) {
+            let mut c = cursor(&points);
+            c.hold(hold.min(c.remaining.len()));
+            let x = Point2::new(25.0, 25.0);
+            // A site on the leg after the segment's targets, a third of the way along.
+            let a = c.in_segment;
+            let from = if a == 0 { x } else { c.target_pos(a - 1) };
+            let to = if a < c.remaining.len() { c.target_pos(a) } else { c.depot };
+            c.site = from + (to - from) / 3.0;
+            let fits = |p: Point2<f64>| ((p.x * 5.0 + p.y * 11.0) as usize).is_multiple_of(ugv_every);
+            prop_assert_eq!(
+                c.furthest_ahead(x, max_ticks, work, &fits),
+                ahead_all(&c, x, max_ticks, work, &fits)
+            );
+        }
+
         /// Holding, cutting and finishing targets in any order leaves the tick counts equal to
         /// a count from scratch, and the pruned walk back finds what the full one finds.
         #[test]

@@ -23,7 +23,7 @@ pub use ugv_bound::ugv_worst_time;
 use crate::geometry::Pose;
 use crate::params::{AbandonRule, MissionParams};
 use crate::plan::Plan;
-use crate::policy::{Policy, TETHER_MARGIN, cap_budget};
+use crate::policy::{Policy, cap_budget};
 use crate::segment::segment_from;
 use cursor::SegmentCursor;
 use learner::CostLearner;
@@ -96,6 +96,10 @@ pub enum SiteReason {
     /// The UGV never acknowledged the current site within the radio's bound: the site goes back
     /// to the last one the UGV acknowledged (docs/faults.md).
     Fallback,
+    /// `tether`: a target finished under its budget, so the site moves on along the tour as far
+    /// as both vehicles reach with the targets ahead budgeted; targets it passes join the
+    /// segment.
+    Extend,
 }
 
 impl SiteReason {
@@ -106,6 +110,7 @@ impl SiteReason {
             SiteReason::Backtrack => "backtrack",
             SiteReason::Retry => "retry",
             SiteReason::Fallback => "fallback",
+            SiteReason::Extend => "extend",
         }
     }
 }
@@ -280,6 +285,9 @@ impl OnlinePlanner {
             self.processing = None;
             self.cursor.pop_front();
             self.dedicated = false;
+            if self.policy == Policy::Tether && self.params.planner.tether_extend() > 0.0 {
+                self.extend_site(view, events, &mut new_site);
+            }
         }
         if self.finished {
             return self.hold(new_site);
@@ -558,13 +566,37 @@ impl OnlinePlanner {
         self.deviated = false;
     }
 
+    /// `tether`, after a target finished in flight: moves the site on along the tour to the
+    /// furthest point (one tick of flight apart) that the UAV reaches with every target before
+    /// it budgeted at the current estimate, and that the UGV reaches by the same bound as Case
+    /// 5, if that lies beyond the current site: fuel the finished targets did not use is flown
+    /// on rather than landed with (docs/policies.md).
+    fn extend_site(
+        &mut self,
+        view: &UavView,
+        events: &mut Vec<PlannerEvent>,
+        new_site: &mut Option<SiteMessage>,
+    ) {
+        let x = view.position;
+        let budget = self.ticks.airborne(view.fuel - self.ticks.burn);
+        let work = self
+            .ticks
+            .covering_fuel(self.learner.mean() * self.params.planner.tether_extend());
+        let fits = |p: Point2<f64>| self.ugv_arrival(p) <= budget;
+        let Some((a, p)) = self.cursor.furthest_ahead(x, budget, work, &fits) else {
+            return;
+        };
+        self.cursor.hold(a);
+        *new_site = Some(self.move_site(p, SiteReason::Extend, events));
+    }
+
     /// `tether`: cuts the remaining tour afresh from `x` (where the UAV sits on the UGV), with
     /// every remaining target budgeted at the current cost estimate, and plans on from that
     /// cut. Keeps the old plan when no cut exists from here (the string model's Case 5 still
     /// moves the site back if need be).
     fn recut(&mut self, x: Point2<f64>) {
         let order: Vec<usize> = self.cursor.remaining.iter().copied().collect();
-        let expected = self.learner.mean() * TETHER_MARGIN;
+        let expected = self.learner.mean() * self.params.planner.tether_margin();
         let mut budget = vec![0.0; self.params.targets.len()];
         for &t in &order {
             budget[t] = expected;

@@ -51,6 +51,16 @@ impl TickModel {
         ((fuel - self.reserve - self.margin) / self.burn).floor() as i64
     }
 
+    /// Airborne ticks that burn at least `fuel` units (0 for none or a bad figure).
+    #[inline]
+    pub fn covering_fuel(&self, fuel: f64) -> i64 {
+        if fuel.is_finite() && fuel > 0.0 {
+            (fuel / self.burn).ceil() as i64
+        } else {
+            0
+        }
+    }
+
     /// Whole ticks that cover `seconds`.
     #[inline]
     pub fn covering(&self, seconds: f64) -> i64 {
