@@ -23,8 +23,8 @@ pub const TETHER_MARGIN: f64 = 1.3;
 /// both vehicles reach with `planner.tether_extend` times the cost estimate budgeted for each
 /// target ahead. Off by default (0): on two tuning grids it shortens missions on average (2 at
 /// its best, docs/policies.md), but it lengthens the paper mission with its prior from 211.2 s
-/// to 239.6 s and the worst missions of a lognormal grid, by a restart where a moved-on site
-/// left the UGV too far to follow a backtrack.
+/// to 239.6 s and the worst missions of a lognormal grid, each by an abandoned target after a
+/// move.
 pub const TETHER_EXTEND: f64 = 0.0;
 
 /// `tether` re-cuts the tour ahead when its cost estimate moved by more than this share since

@@ -37,30 +37,36 @@ impl PolicyArgs {
     /// the caller knows whether it can give one). The error names the flag or field.
     pub fn apply(&self, scenario: &mut Scenario) -> Result<(), String> {
         let p = &mut scenario.params.planner;
-        for (flag, v, slot) in [
-            ("--tether-margin", self.tether_margin, &mut p.tether_margin),
-            ("--tether-extend", self.tether_extend, &mut p.tether_extend),
-        ] {
-            if let Some(v) = v {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(format!("{flag} must be a non-negative multiple, got {v}"));
-                }
-                *slot = Some(v);
-            }
-        }
-        for (flag, v, slot) in [
-            ("--expected-cost", self.expected_cost, &mut p.expected_cost),
+        const FUEL: &str = "number of fuel units";
+        for (flag, what, v, slot) in [
+            (
+                "--tether-margin",
+                "multiple",
+                self.tether_margin,
+                &mut p.tether_margin,
+            ),
+            (
+                "--tether-extend",
+                "multiple",
+                self.tether_extend,
+                &mut p.tether_extend,
+            ),
+            (
+                "--expected-cost",
+                FUEL,
+                self.expected_cost,
+                &mut p.expected_cost,
+            ),
             (
                 "--reserve-per-target",
+                FUEL,
                 self.reserve_per_target,
                 &mut p.reserve_per_target,
             ),
         ] {
             if let Some(v) = v {
                 if !(v.is_finite() && v >= 0.0) {
-                    return Err(format!(
-                        "{flag} must be a non-negative number of fuel units, got {v}"
-                    ));
+                    return Err(format!("{flag} must be a non-negative {what}, got {v}"));
                 }
                 *slot = Some(v);
             }

@@ -45,7 +45,7 @@ pub const DEFAULT_RATIO: &str = "0.2..1.0:0.1";
 pub const DEFAULT_COST_SCALE: &str = "0.25";
 pub const DEFAULT_POLICIES: &str = "paper,offline,reserve,clairvoyant,tether";
 /// m, the candidate spacing of a study's optima: `tether optimum`'s.
-pub const OPTIMUM_SPACING_M: f64 = planner_core::optimum::DEFAULT_SPACING_M;
+pub const OPTIMUM_SPACING_M: f64 = optimum::DEFAULT_SPACING_M;
 
 pub fn run(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     if !args.merge.is_empty() {
@@ -443,7 +443,7 @@ fn fly(
         .get_or_init(|| crate::optimum_cmd::reference(&scenario, grid.optimum_spacing).ok());
     let shared = reference
         .as_ref()
-        .filter(|_| grid.optimum_spacing == optimum::DEFAULT_SPACING_M)
+        .filter(|_| grid.optimum_spacing == OPTIMUM_SPACING_M)
         .and_then(|x| x.optimum.as_ref());
     let summary = match run_mission_with(&scenario, &mut NullSink, shared) {
         Ok(s) => s,

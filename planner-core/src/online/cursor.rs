@@ -81,11 +81,6 @@ impl SegmentCursor {
         }
     }
 
-    /// The segment is cut short after its first `a` targets (`a` <= what it held).
-    pub fn cut_to(&mut self, a: usize) {
-        self.hold(a);
-    }
-
     /// The front target is done.
     pub fn pop_front(&mut self) {
         self.remaining.pop_front();
@@ -216,8 +211,7 @@ impl SegmentCursor {
                 continue;
             }
             let len = (to - from).norm();
-            let point =
-                |j: i64| from + (to - from) * ((j as f64 * self.ticks.step_m).min(len) / len);
+            let point = |j: i64| self.tick_point(from, to, len, j);
             let steps = self.ticks.flight(len);
             // The furthest step still within `max_ticks` (binary search: ticks grow with j).
             let (mut lo, mut hi) = (0, steps);
@@ -283,11 +277,10 @@ impl SegmentCursor {
             };
             let steps = self.ticks.flight(len).min(room);
             for j in (1..=steps).rev() {
-                let d = (j as f64 * self.ticks.step_m).min(len);
-                if d <= skip + AT_POINT_M {
+                if (j as f64 * self.ticks.step_m).min(len) <= skip + AT_POINT_M {
                     break;
                 }
-                let p = from + (to - from) * (d / len);
+                let p = self.tick_point(from, to, len, j);
                 if fits(p) {
                     best = Some((l, p));
                     break;
@@ -298,6 +291,12 @@ impl SegmentCursor {
             }
         }
         best
+    }
+
+    /// The point `j` ticks of flight along the leg `from -> to` (`len` metres long; its end once
+    /// `j` ticks reach it).
+    fn tick_point(&self, from: Point2<f64>, to: Point2<f64>, len: f64, j: i64) -> Point2<f64> {
+        from + (to - from) * ((j as f64 * self.ticks.step_m).min(len) / len)
     }
 
     /// The segmentation from the current segment on, for the log.
@@ -490,7 +489,7 @@ mod tests {
             for (op, k) in ops {
                 match op {
                     0 => c.hold(k.min(c.remaining.len())),
-                    1 => c.cut_to(k.min(c.in_segment)),
+                    1 => c.hold(k.min(c.in_segment)),
                     _ if c.in_segment > 0 => c.pop_front(),
                     _ => {}
                 }

@@ -411,7 +411,7 @@ impl OnlinePlanner {
             let (a, point) = self.cursor.reach(budget);
             if self.ugv_arrival(point) <= budget {
                 self.defer(a..self.cursor.in_segment(), events);
-                self.cursor.cut_to(a);
+                self.cursor.hold(a);
                 *new_site = Some(self.move_site(point, SiteReason::Backtrack, events));
                 self.learner.processing(target);
                 self.processing = Some(target);

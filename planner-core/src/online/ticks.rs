@@ -51,11 +51,12 @@ impl TickModel {
         ((fuel - self.reserve - self.margin) / self.burn).floor() as i64
     }
 
-    /// Airborne ticks that burn at least `fuel` units (0 for none or a bad figure).
+    /// Airborne ticks that burn at least `fuel` units (0 for none or a bad figure), rounded
+    /// as every duration is (`ticks_covering`): processing `fuel` takes that long.
     #[inline]
     pub fn covering_fuel(&self, fuel: f64) -> i64 {
-        if fuel.is_finite() && fuel > 0.0 {
-            (fuel / self.burn).ceil() as i64
+        if fuel.is_finite() {
+            self.covering(fuel / self.burn * self.dt)
         } else {
             0
         }
