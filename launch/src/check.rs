@@ -399,6 +399,8 @@ impl Walk {
             Event::RefuelDone => self.refuel_done(t, r),
             // Its kind and link are typed: an unknown one does not parse.
             Event::Fault { .. } => {}
+            // The robot's breach is judged from the ugv lines it produced, like any motion.
+            Event::UgvFault { .. } => {}
             Event::Failsafe { .. } => self.failsafe = true,
             Event::MissionEnd { .. } => self.ended = true,
         }

@@ -248,6 +248,15 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
         .map_err(|e| CliError::Input(format!("{}: {e}", args.scenario.display())))?;
     // --rtf and --join-timeout are range-checked by their flags' parsers.
     let script = parse_script(args)?;
+    if args.ros2.external_ugv() && args.mode != protocol::wire::Mode::Realtime {
+        return Err(CliError::Input(
+            "--ugv external needs --mode realtime: a robot outside tether moves on the wall clock"
+                .into(),
+        ));
+    }
+    if args.ros2.enabled() {
+        args.ros2.domain().map_err(CliError::Input)?;
+    }
     let drawn = crate::drawn::Drawn::new(args.events.as_deref(), &args.draw);
     drawn.check(&args.scenario)?;
     let launcher = Launcher {

@@ -118,6 +118,9 @@ pub enum Event {
         /// `tether`'s budget multiple for moving the site on, if declared.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         tether_extend: Option<f64>,
+        /// The UGV is a robot outside tether (`--ugv external`): its poses are its odometry.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        external_ugv: bool,
     },
     Plan {
         segments: Vec<PlanSegment>,
@@ -181,11 +184,46 @@ pub enum Event {
         role: crate::Role,
         reason: String,
     },
+    /// `--ugv external`: the robot's odometry broke the contract (docs/ros2.md): it fell
+    /// silent, or moved beyond the UGV's declared limits. `silent` and `teleport` end the
+    /// mission (a `failsafe` line follows); `too_fast` is reported once per episode.
+    UgvFault {
+        fault: UgvFaultKind,
+        detail: String,
+    },
     MissionEnd {
         status: MissionStatus,
         reason: String,
         costs: Vec<f64>,
     },
+}
+
+/// How an external UGV's odometry broke the contract.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UgvFaultKind {
+    /// No odometry for a tick within the radio's bound.
+    Silent,
+    /// Moved or turned beyond the declared limits, by less than the rendezvous radius.
+    TooFast,
+    /// Moved beyond the declared limits by more than the rendezvous radius: its pose cannot be
+    /// trusted for judging a landing.
+    Teleport,
+}
+
+impl UgvFaultKind {
+    /// Whether the mission can no longer be judged safe.
+    pub fn fatal(self) -> bool {
+        !matches!(self, UgvFaultKind::TooFast)
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            UgvFaultKind::Silent => "silent",
+            UgvFaultKind::TooFast => "too_fast",
+            UgvFaultKind::Teleport => "teleport",
+        }
+    }
 }
 
 fn default_resend() -> f64 {
@@ -222,6 +260,7 @@ impl Event {
             Event::RefuelDone => "refuel_done",
             Event::Fault { .. } => "fault",
             Event::Failsafe { .. } => "failsafe",
+            Event::UgvFault { .. } => "ugv_fault",
             Event::MissionEnd { .. } => "mission_end",
         }
     }

@@ -76,6 +76,8 @@ macro_rules! dep {
     };
 }
 
+pub mod ugv;
+
 pub const CLOCK: RosType = RosType {
     name: "rosgraph_msgs/msg/Clock",
     rihs01: "RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564",
@@ -542,10 +544,14 @@ pub mod graph {
 
     /// The key a topic's samples are put on: `<domain>/<topic>/<dds type>/<RIHS01 hash>`.
     pub fn data_key(domain: u32, topic: Topic) -> String {
-        let ty: RosType = topic.ros_type();
+        key(domain, topic.name(), topic.ros_type())
+    }
+
+    /// The data key of any topic `name` of type `ty`.
+    pub fn key(domain: u32, name: &str, ty: RosType) -> String {
         format!(
             "{domain}/{}/{}/{}",
-            topic.name().trim_start_matches('/'),
+            name.trim_start_matches('/'),
             ty.dds_name(),
             ty.rihs01
         )
@@ -564,10 +570,39 @@ pub mod graph {
 
     /// A publisher's liveliness token; `id` is its entity id within the node (from 1).
     pub fn publisher_token(domain: u32, zid: &str, id: u32, topic: Topic) -> String {
-        let ty = topic.ros_type();
+        entity_token(
+            domain,
+            zid,
+            id,
+            Entity::Publisher,
+            topic.name(),
+            topic.ros_type(),
+        )
+    }
+
+    /// Which side of a topic an entity is, as its token says (`MP`, `MS`).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Entity {
+        Publisher,
+        Subscriber,
+    }
+
+    /// A publisher's or subscriber's liveliness token for topic `name` of type `ty`.
+    pub fn entity_token(
+        domain: u32,
+        zid: &str,
+        id: u32,
+        entity: Entity,
+        name: &str,
+        ty: RosType,
+    ) -> String {
+        let kind = match entity {
+            Entity::Publisher => "MP",
+            Entity::Subscriber => "MS",
+        };
         format!(
-            "@ros2_lv/{domain}/{zid}/0/{id}/MP/%/%/{NODE}/{}/{}/{}/{QOS}",
-            mangle(topic.name()),
+            "@ros2_lv/{domain}/{zid}/0/{id}/{kind}/%/%/{NODE}/{}/{}/{}/{QOS}",
+            mangle(name),
             ty.dds_name(),
             ty.rihs01
         )
@@ -615,6 +650,21 @@ pub mod graph {
             assert_eq!(
                 publisher_token(0, "ab12", 7, Topic::Clock),
                 "@ros2_lv/0/ab12/0/7/MP/%/%/tether/%clock/rosgraph_msgs::msg::dds_::Clock_/RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564/2:2:,:,:,:,,"
+            );
+            assert_eq!(
+                entity_token(
+                    0,
+                    "ab12",
+                    9,
+                    Entity::Subscriber,
+                    super::super::ugv::ODOM,
+                    super::super::ugv::ODOMETRY
+                ),
+                "@ros2_lv/0/ab12/0/9/MS/%/%/tether/%tether%ugv%odom/nav_msgs::msg::dds_::Odometry_/RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0/2:2:,:,:,:,,"
+            );
+            assert_eq!(
+                key(0, super::super::ugv::CMD_VEL, super::super::ugv::TWIST),
+                "0/tether/ugv/cmd_vel/geometry_msgs::msg::dds_::Twist_/RIHS01_9c45bf16fe0983d80e3cfe750d6835843d265a9a6c46bd2e609fcddde6fb8d2a"
             );
             let g = gid("k");
             let a = attachment(5, -1, &g);

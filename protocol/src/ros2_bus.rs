@@ -5,7 +5,8 @@
 //! a slow or absent ROS 2 side never holds the mission up.
 
 use crate::LogLine;
-use crate::ros2::{Topic, Translator, graph};
+use crate::ros2::graph::Entity;
+use crate::ros2::{Topic, Translator, graph, ugv};
 use clap::Args;
 use zenoh::qos::CongestionControl;
 
@@ -22,6 +23,21 @@ pub struct Ros2Args {
     /// `ros2 run rmw_zenoh_cpp rmw_zenohd` listens).
     #[arg(long, value_name = "ENDPOINT")]
     pub ros2_connect: Vec<String>,
+    /// Who moves the UGV: tether's own model, or (real time only) a robot outside tether that
+    /// takes /tether/ugv/cmd_vel and answers each /clock tick with /tether/ugv/odom. External
+    /// opens the --ros2 session (docs/ros2.md, "An external UGV").
+    #[arg(long, value_enum, default_value_t = UgvBody::Internal, value_name = "WHO")]
+    pub ugv: UgvBody,
+}
+
+/// Who moves the UGV.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum UgvBody {
+    /// tether integrates the UGV agent's commands.
+    #[default]
+    Internal,
+    /// A robot outside tether, over ROS 2 (cmd_vel out, odometry in).
+    External,
 }
 
 /// Where rmw_zenoh's router listens by default.
@@ -43,11 +59,23 @@ impl Ros2Args {
         }
     }
 
+    /// Whether the ROS 2 session is open: `--ros2`, or an external UGV.
+    pub fn enabled(&self) -> bool {
+        self.ros2 || self.external_ugv()
+    }
+
+    pub fn external_ugv(&self) -> bool {
+        self.ugv == UgvBody::External
+    }
+
     /// The same flags, for a child process.
     pub fn to_args(&self) -> Vec<String> {
         let mut v = Vec::new();
         if self.ros2 {
             v.push("--ros2".into());
+        }
+        if self.external_ugv() {
+            v.extend(["--ugv".into(), "external".into()]);
         }
         if let Some(d) = self.ros_domain_id {
             v.extend(["--ros-domain-id".into(), d.to_string()]);
@@ -59,17 +87,113 @@ impl Ros2Args {
     }
 }
 
+/// One publisher with what its attachments carry.
 struct Out {
-    topic: Topic,
     publisher: zenoh::pubsub::Publisher<'static>,
     gid: [u8; 16],
     seq: i64,
 }
 
+impl Out {
+    /// Puts one sample with its attachment, stamped `unix_ns`. A failed put is lost for ROS 2
+    /// only.
+    async fn put_at(&mut self, bytes: Vec<u8>, unix_ns: i64) {
+        self.seq += 1;
+        let attachment = graph::attachment(self.seq, unix_ns, &self.gid);
+        let _ = self
+            .publisher
+            .put(bytes)
+            .attachment(attachment.to_vec())
+            .await;
+    }
+
+    async fn put(&mut self, bytes: Vec<u8>) {
+        self.put_at(bytes, unix_now_ns()).await;
+    }
+}
+
+/// ns since the Unix epoch (0 if the clock is before it): the attachments' source timestamp.
+fn unix_now_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as i64)
+        .unwrap_or(0)
+}
+
+impl ExternalIo {
+    /// The cmd_vel publisher and the odometry subscriber, each with its liveliness token (entity
+    /// ids after the topics').
+    async fn open(
+        session: &zenoh::Session,
+        domain: u32,
+        zid: &str,
+        tokens: &mut Vec<zenoh::liveliness::LivelinessToken>,
+    ) -> Result<Self, String> {
+        let first = Topic::ALL.len() as u32 + 1;
+        let pub_token = graph::entity_token(
+            domain,
+            zid,
+            first,
+            Entity::Publisher,
+            ugv::CMD_VEL,
+            ugv::TWIST,
+        );
+        let publisher = session
+            .declare_publisher(graph::key(domain, ugv::CMD_VEL, ugv::TWIST))
+            .congestion_control(CongestionControl::Drop)
+            .await
+            .map_err(|e| format!("ROS 2 publisher {}: {e}", ugv::CMD_VEL))?;
+        let sub_token = graph::entity_token(
+            domain,
+            zid,
+            first + 1,
+            Entity::Subscriber,
+            ugv::ODOM,
+            ugv::ODOMETRY,
+        );
+        let odom = session
+            .declare_subscriber(format!("{domain}{}/**", ugv::ODOM))
+            .with(zenoh::handlers::RingChannel::new(ODOMETRY_QUEUE))
+            .await
+            .map_err(|e| format!("ROS 2 subscriber {}: {e}", ugv::ODOM))?;
+        let gid = graph::gid(&pub_token);
+        tokens.push(declare(session, pub_token).await?);
+        tokens.push(declare(session, sub_token).await?);
+        Ok(Self {
+            cmd_vel: Out {
+                publisher,
+                gid,
+                seq: 0,
+            },
+            odom,
+            odom_type: graph::key(domain, ugv::ODOM, ugv::ODOMETRY),
+        })
+    }
+}
+
+/// Odometry samples held while the world is busy: the newest win, older ones are dropped.
+const ODOMETRY_QUEUE: usize = 64;
+
+/// The external UGV's side of the session: its motion out, its odometry in.
+struct ExternalIo {
+    cmd_vel: Out,
+    odom: zenoh::pubsub::Subscriber<zenoh::handlers::RingChannelHandler<zenoh::sample::Sample>>,
+    /// The key prefix an odometry sample of the right type carries (the rest is its hash).
+    odom_type: String,
+}
+
+/// One sample on the odometry topic: its payload, if its key names the type tether reads.
+pub enum OdometrySample {
+    Payload(Vec<u8>),
+    /// Another type or type hash on the topic's key, named.
+    WrongType(String),
+}
+
 /// The open ROS 2 side.
 pub struct Ros2Bus {
     session: zenoh::Session,
-    outs: Vec<Out>,
+    outs: Vec<(Topic, Out)>,
+    external: Option<ExternalIo>,
     /// Held for as long as the node is in the graph.
     tokens: Vec<zenoh::liveliness::LivelinessToken>,
     translator: Translator,
@@ -113,51 +237,89 @@ impl Ros2Bus {
                 .congestion_control(CongestionControl::Drop)
                 .await
                 .map_err(|e| format!("ROS 2 publisher {}: {e}", topic.name()))?;
-            outs.push(Out {
+            outs.push((
                 topic,
-                publisher,
-                gid: graph::gid(&token),
-                seq: 0,
-            });
+                Out {
+                    publisher,
+                    gid: graph::gid(&token),
+                    seq: 0,
+                },
+            ));
             tokens.push(declare(&session, token).await?);
         }
+        let external = match args.external_ugv() {
+            true => Some(ExternalIo::open(&session, domain, &zid, &mut tokens).await?),
+            false => None,
+        };
         Ok(Self {
             session,
             outs,
+            external,
             tokens,
             translator: Translator::default(),
             pending: Vec::new(),
         })
     }
 
-    /// A log line, with its JSON text: its messages wait for [`Ros2Bus::publish`].
+    /// `--ugv external`: the twist over the tick (m/s forward, rad/s counter-clockwise), which
+    /// the robot integrates when the clock next moves on.
+    pub async fn twist(&mut self, twist: (f64, f64)) {
+        if let Some(x) = &mut self.external {
+            x.cmd_vel.put(ugv::twist(twist.0, twist.1)).await;
+        }
+    }
+
+    /// `/clock` at `t` (s). With an external UGV the world publishes it itself, a tick ahead of
+    /// the log, and again while it awaits the robot's answer (the robot answers a repeated tick
+    /// with the same odometry).
+    pub async fn clock(&mut self, t: f64) {
+        if let Some((_, out)) = self.outs.iter_mut().find(|o| o.0 == Topic::Clock) {
+            out.put(crate::ros2::clock(t)).await;
+        }
+    }
+
+    /// `--ugv external`: the next sample on the odometry topic (pending for ever without one).
+    pub async fn odometry(&self) -> OdometrySample {
+        let Some(x) = &self.external else {
+            return std::future::pending().await;
+        };
+        match x.odom.recv_async().await {
+            Ok(s) => {
+                let key = s.key_expr().as_str();
+                if key == x.odom_type {
+                    OdometrySample::Payload(s.payload().to_bytes().to_vec())
+                } else {
+                    OdometrySample::WrongType(key.to_string())
+                }
+            }
+            Err(_) => std::future::pending().await,
+        }
+    }
+
+    /// A log line, with its JSON text: its messages wait for [`Ros2Bus::publish`]. With an
+    /// external UGV the clock is not the log's: [`Ros2Bus::drive`] publishes it a tick ahead.
     pub fn line(&mut self, line: &LogLine, json: &str) {
+        let own_clock = self.external.is_some();
         let msgs = self.translator.line(line, json);
-        self.pending.extend(msgs);
+        self.pending.extend(
+            msgs.into_iter()
+                .filter(|m| !(own_clock && m.0 == Topic::Clock)),
+        );
     }
 
     /// Publishes what the lines since the last call made. A failed put is lost for ROS 2 only.
     pub async fn publish(&mut self) {
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_nanos() as i64)
-            .unwrap_or(0);
+        let now = unix_now_ns();
         for (topic, bytes) in std::mem::take(&mut self.pending) {
-            let Some(out) = self.outs.iter_mut().find(|o| o.topic == topic) else {
-                continue;
-            };
-            out.seq += 1;
-            let attachment = graph::attachment(out.seq, now, &out.gid);
-            let _ = out
-                .publisher
-                .put(bytes)
-                .attachment(attachment.to_vec())
-                .await;
+            if let Some((_, out)) = self.outs.iter_mut().find(|o| o.0 == topic) {
+                out.put_at(bytes, now).await;
+            }
         }
     }
 
     /// Closes the session (at most a second).
     pub async fn close(self) {
+        drop(self.external);
         drop(self.outs);
         drop(self.tokens);
         let _ = tokio::time::timeout(std::time::Duration::from_secs(1), self.session.close()).await;

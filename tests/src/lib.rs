@@ -332,3 +332,59 @@ pub fn forged_header(mission: &str, sender: protocol::Role) -> protocol::codec::
         part: None,
     }
 }
+
+/// The paper scenario with only `points` (a TOML array of [x, y] m) as its targets and the
+/// radio's bound at 0.5 s, written to `dir/name`: the short real-time missions of the ROS 2
+/// tests.
+pub fn paper_with_targets(dir: &std::path::Path, name: &str, points: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
+    let (a, b) = (
+        text.find("points = [").unwrap(),
+        text.find("]\n\n[processing]").unwrap() + 2,
+    );
+    let sc = dir.join(name);
+    let body = format!(
+        "{}points = {points}{}\n[comms]\nmax_delay = 0.5\n",
+        &text[..a],
+        &text[b..]
+    );
+    std::fs::write(&sc, body).unwrap();
+    sc
+}
+
+/// A Python helper of `tests/py` started with `args`, once it has printed "ready": the process,
+/// and its stdout for the report it prints at the end.
+pub fn python_ready(
+    script: &str,
+    args: &[String],
+) -> (
+    std::process::Child,
+    std::io::BufReader<std::process::ChildStdout>,
+) {
+    let mut py = std::process::Command::new("python3")
+        .arg(workspace_root().join("tests/py").join(script))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut out = std::io::BufReader::new(py.stdout.take().unwrap());
+    let mut ready = String::new();
+    std::io::BufRead::read_line(&mut out, &mut ready).unwrap();
+    assert_eq!(ready.trim(), "ready", "{script} did not start");
+    (py, out)
+}
+
+/// The report a [`python_ready`] helper printed, once it has exited successfully.
+pub fn python_report(
+    mut py: std::process::Child,
+    mut out: std::io::BufReader<std::process::ChildStdout>,
+) -> serde_json::Value {
+    let mut report = String::new();
+    std::io::Read::read_to_string(&mut out, &mut report).unwrap();
+    let status = py.wait().unwrap();
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut py.stderr.take().unwrap(), &mut err).unwrap();
+    assert!(status.success(), "{err}");
+    serde_json::from_str(report.trim()).unwrap_or_else(|e| panic!("{e}: {report}"))
+}

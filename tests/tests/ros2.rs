@@ -141,41 +141,13 @@ fn a_live_mission_is_decoded_sample_for_sample_by_rosbags() {
     }
     let _serial = tests::serial();
     let dir = out_dir!("ros2");
-    let text = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
-    let (a, b) = (
-        text.find("points = [").unwrap(),
-        text.find("]\n\n[processing]").unwrap() + 2,
-    );
-    let sc = dir.join("live.toml");
-    std::fs::write(
-        &sc,
-        format!(
-            "{}points = [[20.0, 30.0], [30.0, 22.0]]{}\n[comms]\nmax_delay = 0.5\n",
-            &text[..a],
-            &text[b..]
-        ),
-    )
-    .unwrap();
+    let sc = tests::paper_with_targets(&dir, "live.toml", "[[20.0, 30.0], [30.0, 22.0]]");
     let log = dir.join("live.jsonl");
     let port = tests::free_port();
-    let mut py = Command::new("python3")
-        .args([
-            workspace_root()
-                .join("tests/py/ros2_live.py")
-                .to_str()
-                .unwrap(),
-            &port.to_string(),
-            "0",
-            log.to_str().unwrap(),
-        ])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut out = std::io::BufReader::new(py.stdout.take().unwrap());
-    let mut ready = String::new();
-    std::io::BufRead::read_line(&mut out, &mut ready).unwrap();
-    assert_eq!(ready.trim(), "ready");
+    let (py, out) = tests::python_ready(
+        "ros2_live.py",
+        &[port.to_string(), "0".into(), log.display().to_string()],
+    );
     let o = tether!(&[
         "run",
         sc.to_str().unwrap(),
@@ -192,13 +164,7 @@ fn a_live_mission_is_decoded_sample_for_sample_by_rosbags() {
         &format!("tcp/127.0.0.1:{port}"),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let mut report = String::new();
-    std::io::Read::read_to_string(&mut out, &mut report).unwrap();
-    let status = py.wait().unwrap();
-    let mut err = String::new();
-    std::io::Read::read_to_string(&mut py.stderr.take().unwrap(), &mut err).unwrap();
-    assert!(status.success(), "{err}");
-    let got: serde_json::Value = serde_json::from_str(report.trim()).unwrap();
+    let got = tests::python_report(py, out);
     assert_eq!(got["bad_attachment"], 0, "{got}");
     assert_eq!(got["bad_hash"], serde_json::json!([]), "{got}");
     assert_eq!(got["undecodable"], serde_json::json!([]), "{got}");

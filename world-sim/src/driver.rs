@@ -13,6 +13,7 @@
 //! new one joins.
 
 use crate::clock::Clock;
+use crate::robot::{ExternalUgv, Judged, OdometryCounts};
 use crate::scenario::Scenario;
 use crate::sink::EventSink;
 use crate::stats::Summary;
@@ -69,6 +70,10 @@ pub struct WorldDriver {
     owed: [bool; 2],
     out: VecDeque<WorldOut>,
     done: bool,
+    /// The tick whose commands in effect are fixed.
+    settled: Option<u64>,
+    /// `--ugv external`: the robot that is the UGV.
+    robot: Option<ExternalUgv>,
 }
 
 /// Ticks without a command after which an agent counts as silent.
@@ -125,6 +130,8 @@ impl WorldDriver {
             owed: [false; 2],
             out: VecDeque::new(),
             done: false,
+            settled: None,
+            robot: None,
         }
     }
 
@@ -142,6 +149,8 @@ impl WorldDriver {
         self.out
             .push_back(WorldOut::Spec(Box::new(self.spec.clone())));
         self.world.start(protocol::VERSION, sink);
+        // An external UGV's first odometry is its pose at t_0 (the shell awaited it).
+        self.judge_robot(sink);
     }
 
     /// Real time: a lost UGV agent whose successor has not joined within `seconds` of sim time
@@ -337,7 +346,22 @@ impl WorldDriver {
         if self.done {
             return true;
         }
+        self.settle();
+        if self.failsafe(sink) || self.judge_robot(sink) {
+            return true;
+        }
+        let faults = self.links.take_faults();
+        self.done = self.world.step(&self.uav_cmd, &self.ugv_cmd, faults, sink);
+        self.done
+    }
+
+    /// Fixes the commands in effect for this tick (once per tick: the links hand each out once).
+    fn settle(&mut self) {
         let n = self.world.clock().tick;
+        if self.settled == Some(n) {
+            return;
+        }
+        self.settled = Some(n);
         if self.mode == Mode::Lockstep {
             self.links.radio_sent(n, self.uav_sent, self.ugv_sent);
         }
@@ -352,11 +376,82 @@ impl WorldDriver {
             self.ugv_cmd = STILL;
         }
         self.uav_cmd.tick = n;
-        if self.failsafe(sink) {
-            return true;
+    }
+
+    /// `--ugv external` (real time only): the UGV is a robot outside tether. From here on the
+    /// UGV agent's commands are only handed out ([`WorldDriver::ugv_twist`]) and each tick's
+    /// pose is the robot's odometry ([`WorldDriver::odometry`]), awaited for the radio's bound
+    /// or `floor` s of sim time (the shell's wall-clock floor), whichever is longer.
+    pub fn set_external_ugv(&mut self, floor: f64) {
+        let dt = self.world.clock().dt;
+        self.robot = Some(ExternalUgv::new(&self.spec.spec, dt, floor));
+        self.world.set_external_ugv();
+    }
+
+    /// An odometry sample off the network, decoded and in frame `map`: stamped `stamp` (s).
+    pub fn odometry(&mut self, stamp: f64, pose: planner_core::Pose) {
+        if let Some(r) = &mut self.robot {
+            r.odometry(stamp, pose);
         }
-        let faults = self.links.take_faults();
-        self.done = self.world.step(&self.uav_cmd, &self.ugv_cmd, faults, sink);
+    }
+
+    /// A sample on the odometry topic that was not odometry in frame `map`.
+    pub fn odometry_rejected(&mut self) {
+        if let Some(r) = &mut self.robot {
+            r.rejected();
+        }
+    }
+
+    /// The tick whose odometry is still awaited, if any, and how long (s of mission time) it
+    /// may be awaited.
+    pub fn awaiting_odometry(&self) -> Option<(u64, f64)> {
+        let r = self.robot.as_ref()?;
+        let n = r.awaiting();
+        (!self.done && !r.has(n)).then(|| (n, r.bound()))
+    }
+
+    pub fn odometry_counts(&self) -> Option<OdometryCounts> {
+        self.robot.as_ref().map(|r| r.counts())
+    }
+
+    /// The external UGV's twist over this tick (m/s forward, rad/s counter-clockwise): the UGV
+    /// agent's command in effect, clamped to the limits, as a constant velocity; zero while it
+    /// is to stand still (under the UAV, or without an agent).
+    pub fn ugv_twist(&mut self) -> Option<(f64, f64)> {
+        self.robot.as_ref()?;
+        self.settle();
+        if self.world.ugv_held(self.uav_cmd.action) {
+            return Some((0.0, 0.0));
+        }
+        let dt = self.world.clock().dt;
+        let c = self.ugv_cmd;
+        let (rotate, drive, _) =
+            crate::physics::clamp_ugv(&self.spec.spec.ugv, c.rotate, c.drive, dt);
+        Some((drive / dt, rotate / dt))
+    }
+
+    /// The external UGV's pose at the end of this tick (or, before the first, now), judged: a
+    /// breach that leaves the mission unsafe lands the UAV and ends it. Returns true if so.
+    fn judge_robot(&mut self, sink: &mut dyn EventSink) -> bool {
+        let Some(r) = &mut self.robot else {
+            return false;
+        };
+        let tick = r.awaiting();
+        let still = tick > 0 && (self.world.ugv_held(self.uav_cmd.action) || !self.ugv_alive);
+        match r.judge(tick, still) {
+            Judged::Pose(p) | Judged::Repeated(p) if tick == 0 => self.world.set_ugv_pose(p),
+            Judged::Pose(p) | Judged::Repeated(p) => self.world.next_ugv_pose(p, None),
+            Judged::Reported(p, f) => self.world.next_ugv_pose(p, Some(f)),
+            Judged::Fatal(f) => {
+                self.say(format!(
+                    "world-sim: external UGV {}: {}: landing the UAV where it is",
+                    f.kind.as_str(),
+                    f.detail
+                ));
+                self.world.ugv_fault_failsafe(f, sink);
+                self.done = true;
+            }
+        }
         self.done
     }
 

@@ -9,7 +9,7 @@
 //! Modules keep the jobs apart: `clock` (tick arithmetic), `physics` (kinematics and fuel),
 //! `targets` (hidden costs and processing progress), `judge` (when a mission is over, and how),
 //! `sink` (where events go), `stats` (the summary's counters), `world` (one tick's order of
-//! business).
+//! business), `robot` (an external UGV's odometry, held to the UGV's limits).
 
 mod clock;
 mod driver;
@@ -22,6 +22,9 @@ mod physics;
 #[cfg(feature = "net")]
 pub mod policy_args;
 mod rng;
+mod robot;
+#[cfg(feature = "net")]
+mod robot_io;
 mod scenario;
 #[cfg(feature = "net")]
 pub mod shell;
@@ -41,6 +44,7 @@ pub use limit_args::LimitArgs;
 pub use policy_args::PolicyArgs;
 pub use protocol::MissionStatus;
 pub use rng::{Stream, stream_rng, unit_f64};
+pub use robot::{ExternalUgv, Judged, OdometryCounts, UgvFault};
 pub use scenario::{Area, OnAbandon, ProcessingModel, Scenario, ScenarioError, SimParams};
 pub use sink::{EventSink, JsonlSink, NullSink, VecSink};
 pub use stats::{RejectedBy, Summary, SummaryLine};

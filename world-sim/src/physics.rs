@@ -51,18 +51,26 @@ impl UgvBody {
     /// Applies one tick of (rotation, drive), clamped to the limits. Returns the distance driven
     /// (m) and whether the command had to be clamped.
     pub fn apply(&mut self, ugv: &UgvParams, rotate: f64, drive: f64, dt: f64) -> (f64, bool) {
-        let max_turn = ugv.turn_rate * dt;
-        let mut clamped = !(rotate.is_finite() && drive.is_finite());
-        let rotate = if rotate.is_finite() { rotate } else { 0.0 };
-        let drive = if drive.is_finite() { drive } else { 0.0 };
-        let r = rotate.clamp(-max_turn, max_turn);
-        clamped |= (rotate - r).abs() > max_turn * LIMIT_TOL;
-        let max_drive = (ugv.speed * (dt - r.abs() / ugv.turn_rate)).max(0.0);
-        let d = drive.clamp(-max_drive, max_drive);
-        clamped |= (drive - d).abs() > ugv.speed * dt * LIMIT_TOL;
+        let (r, d, clamped) = clamp_ugv(ugv, rotate, drive, dt);
         let heading = normalize_angle(self.pose.heading + r);
         let p = Pose::new(self.pose.position, heading);
         self.pose = Pose::new(p.position + p.forward() * d, heading);
         (d.abs(), clamped)
     }
+}
+
+/// One tick's (rotation rad, drive m) within the UGV's limits (|rotate| <= turn_rate * dt, then
+/// |drive| <= speed * (dt - |rotate| / turn_rate)), and whether it had to be clamped (a
+/// non-finite value counts as zero, clamped).
+pub fn clamp_ugv(ugv: &UgvParams, rotate: f64, drive: f64, dt: f64) -> (f64, f64, bool) {
+    let max_turn = ugv.turn_rate * dt;
+    let mut clamped = !(rotate.is_finite() && drive.is_finite());
+    let rotate = if rotate.is_finite() { rotate } else { 0.0 };
+    let drive = if drive.is_finite() { drive } else { 0.0 };
+    let r = rotate.clamp(-max_turn, max_turn);
+    clamped |= (rotate - r).abs() > max_turn * LIMIT_TOL;
+    let max_drive = (ugv.speed * (dt - r.abs() / ugv.turn_rate)).max(0.0);
+    let d = drive.clamp(-max_drive, max_drive);
+    clamped |= (drive - d).abs() > ugv.speed * dt * LIMIT_TOL;
+    (r, d, clamped)
 }

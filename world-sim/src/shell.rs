@@ -88,10 +88,16 @@ pub async fn run_role(args: WorldArgs) -> u8 {
     {
         return usage(e);
     }
-    if args.ros2.ros2
+    if args.ros2.enabled()
         && let Err(e) = args.ros2.domain()
     {
         return usage(e);
+    }
+    if args.ros2.external_ugv() && args.net.mode != Mode::Realtime {
+        return usage(
+            "--ugv external needs --mode realtime: a robot outside tether moves on the wall clock"
+                .into(),
+        );
     }
     for w in scenario.bound_warnings() {
         protocol::say!("world-sim: {w}");
@@ -305,7 +311,8 @@ impl WorldIo {
 
 /// Real time: an agent owing commands this long on the wall clock (and for the radio's bound
 /// plus two ticks) is silent, not late: well over a loaded machine's hiccups, and over the
-/// 400 ms after which a dead process's vanished token is a loss.
+/// 400 ms after which a dead process's vanished token is a loss. An external UGV's odometry is
+/// awaited at least this long too.
 pub const SILENCE_FLOOR: Duration = Duration::from_secs(1);
 
 /// Real time: a tick due this long ago on the wall clock means the world itself was stalled
@@ -365,6 +372,9 @@ fn new_driver(args: &WorldArgs, scenario: &Scenario) -> WorldDriver {
     if args.net.mode == Mode::Realtime {
         driver.set_silence_floor(SILENCE_FLOOR.as_secs_f64() * args.rtf);
     }
+    if args.ros2.external_ugv() {
+        driver.set_external_ugv(SILENCE_FLOOR.as_secs_f64() * args.rtf);
+    }
     driver
 }
 
@@ -372,7 +382,7 @@ fn new_driver(args: &WorldArgs, scenario: &Scenario) -> WorldDriver {
 async fn open_ros2(
     args: &protocol::ros2_bus::Ros2Args,
 ) -> Result<Option<protocol::ros2_bus::Ros2Bus>, u8> {
-    if !args.ros2 {
+    if !args.enabled() {
         return Ok(None);
     }
     protocol::ros2_bus::Ros2Bus::open(args)
@@ -404,7 +414,8 @@ async fn conclude(
         code
     };
     let acks = io.finish(driver, agents_code).await;
-    let line = summary_line(summary, mode, bus.rejects(), acks, wall);
+    let mut line = summary_line(summary, mode, bus.rejects(), acks, wall);
+    line.odometry = driver.odometry_counts();
     println!("{line}");
     if let Some(r) = tee.ros2.take() {
         r.close().await;
@@ -439,6 +450,12 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         ros2,
     };
     let mut driver = new_driver(args, scenario);
+    let mut robot = crate::robot_io::RobotIo::default();
+    if args.ros2.external_ugv() {
+        robot
+            .first_pose(&mut tee, &mut driver, args.join_timeout)
+            .await;
+    }
     driver.start(&mut tee);
     if let Err(code) = io.flush(&mut driver).await {
         return code;
@@ -484,6 +501,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         if let Err(code) = io.gather(&mut driver, next, stall, &mut tee).await {
             return code;
         }
+        robot.drive(&mut tee, &mut driver, args.rtf, next).await;
         driver.step(&mut tee);
         tee.publish().await;
         if last_progress.elapsed() >= Duration::from_secs(2) {
@@ -496,6 +514,10 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
                 c.tick
             );
         }
+    }
+    // What the last tick had to say (a failsafe's reason) is said before the summary.
+    if let Err(code) = io.flush(&mut driver).await {
+        return code;
     }
     let wall = began.elapsed().as_secs_f64();
     let code = conclude(
@@ -545,11 +567,11 @@ fn summary_line(
 
 /// The world's sink in a process: the log (file or nothing), telemetry while watched, and the
 /// ROS 2 topics with `--ros2`.
-struct TelemetrySink<'a> {
+pub(crate) struct TelemetrySink<'a> {
     inner: &'a mut dyn EventSink,
     telemetry: ObserverPub,
     pending: Vec<String>,
-    ros2: Option<protocol::ros2_bus::Ros2Bus>,
+    pub(crate) ros2: Option<protocol::ros2_bus::Ros2Bus>,
 }
 
 impl EventSink for TelemetrySink<'_> {
@@ -578,7 +600,7 @@ impl EventSink for TelemetrySink<'_> {
 
 impl TelemetrySink<'_> {
     /// Publishes what the last tick logged. A failed put loses a line for observers only.
-    async fn publish(&mut self) {
+    pub(crate) async fn publish(&mut self) {
         for line in self.pending.drain(..) {
             self.telemetry.put(line).await;
         }

@@ -119,6 +119,9 @@ pub struct SummaryLine {
     /// Sim seconds per wall second.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rtf: Option<f64>,
+    /// `--ugv external`: the robot's odometry samples, by fate.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub odometry: Option<crate::robot::OdometryCounts>,
 }
 
 /// Rejected frames per process (an agent that never acknowledged the end reports none).
@@ -140,6 +143,7 @@ impl SummaryLine {
             rejected_by: None,
             mode: None,
             rtf: None,
+            odometry: None,
         }
     }
 }

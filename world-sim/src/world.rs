@@ -13,6 +13,7 @@
 use crate::clock::Clock;
 use crate::judge;
 use crate::physics::{UavBody, UgvBody};
+use crate::robot::UgvFault;
 use crate::scenario::Scenario;
 use crate::sink::EventSink;
 use crate::stats::{Counters, Summary};
@@ -85,6 +86,10 @@ pub struct World {
     end: Option<MissionEnd>,
     /// The fault model, its seed resolved.
     faults: FaultProfile,
+    /// `--ugv external`: the UGV's poses are a robot's odometry, handed in tick by tick.
+    external_ugv: bool,
+    /// The external UGV's pose at t_(n+1), with its report, for the tick being stepped.
+    ugv_next: Option<(Pose, Option<UgvFault>)>,
 }
 
 impl World {
@@ -119,7 +124,35 @@ impl World {
                 seed: Some(scenario.faults.seed.unwrap_or(scenario.seed)),
                 ..scenario.faults.clone()
             },
+            external_ugv: false,
+            ugv_next: None,
         }
+    }
+
+    /// The UGV is a robot outside tether from here on: its poses come from
+    /// [`World::set_ugv_pose`] and [`World::next_ugv_pose`], not from the UGV agent's commands.
+    pub fn set_external_ugv(&mut self) {
+        self.external_ugv = true;
+    }
+
+    /// The external UGV's pose now (its first odometry, before the first tick).
+    pub fn set_ugv_pose(&mut self, pose: Pose) {
+        self.ugv.pose = pose;
+    }
+
+    /// The external UGV's pose at the end of the tick about to be stepped, and a breach to
+    /// log then (`too_fast`).
+    pub fn next_ugv_pose(&mut self, pose: Pose, report: Option<UgvFault>) {
+        self.ugv_next = Some((pose, report));
+    }
+
+    /// Whether the UGV stands still over this tick under the UAV's `action`: the UAV is
+    /// landed over it (stays, or lands now), so it sits on the UGV.
+    pub fn ugv_held(&self, action: UavAction) -> bool {
+        matches!(action, UavAction::Land)
+            && (self.uav.landed
+                || (self.uav.position - self.ugv.pose.position).norm()
+                    <= self.params.rendezvous_radius)
     }
 
     /// The fault model every receiver of this mission applies, with its seed.
@@ -139,6 +172,27 @@ impl World {
     /// Real time's last resort: lands the UAV where it is (no fuel is burnt from here on), logs
     /// `failsafe` for `role` and ends the mission as failed with `reason`.
     pub fn failsafe(&mut self, role: protocol::Role, reason: &str, sink: &mut dyn EventSink) {
+        self.failsafe_after(role, reason, None, sink);
+    }
+
+    /// The external UGV broke the contract so that the mission can no longer be judged safe:
+    /// `ugv_fault`, then the failsafe (the UAV landed where it is, the mission failed).
+    pub fn ugv_fault_failsafe(&mut self, fault: UgvFault, sink: &mut dyn EventSink) {
+        let reason = format!("external UGV {}: {}", fault.kind.as_str(), fault.detail);
+        let line = Event::UgvFault {
+            fault: fault.kind,
+            detail: fault.detail,
+        };
+        self.failsafe_after(protocol::Role::Ugv, &reason, Some(line), sink);
+    }
+
+    fn failsafe_after(
+        &mut self,
+        role: protocol::Role,
+        reason: &str,
+        before: Option<Event>,
+        sink: &mut dyn EventSink,
+    ) {
         if self.end.is_some() {
             return;
         }
@@ -146,6 +200,9 @@ impl World {
         self.uav.landed = true;
         if sink.wants_states() {
             self.emit_states(t, UavMode::Landed, sink);
+        }
+        if let Some(e) = before {
+            sink.emit(t, e);
         }
         let reason = format!("failsafe: {reason}");
         sink.emit(
@@ -212,6 +269,7 @@ impl World {
                 reserve_per_target: p.planner.reserve_per_target,
                 tether_margin: p.planner.tether_margin,
                 tether_extend: p.planner.tether_extend,
+                external_ugv: self.external_ugv,
             },
         );
     }
@@ -367,6 +425,7 @@ impl World {
     /// A tick landed: refuelling goes on (the UGV is held still under the UAV; in the landing
     /// tick it could not know yet).
     fn refuel_tick(&mut self, sink: &mut dyn EventSink) -> bool {
+        self.move_external_ugv(sink);
         if self.refuel_left > 0 {
             self.refuel_left -= 1;
             if self.refuel_left == 0 {
@@ -393,11 +452,15 @@ impl World {
         if let UavAction::Fly { to } = action {
             self.counters.uav_distance += self.uav.fly_toward(&uav_limits, to, dt);
         }
-        let (driven, clamped) = self
-            .ugv
-            .apply(&ugv_limits, ugv_cmd.rotate, ugv_cmd.drive, dt);
-        self.counters.ugv_distance += driven;
-        self.counters.rejected_commands += clamped as u64;
+        if self.external_ugv {
+            self.move_external_ugv(sink);
+        } else {
+            let (driven, clamped) = self
+                .ugv
+                .apply(&ugv_limits, ugv_cmd.rotate, ugv_cmd.drive, dt);
+            self.counters.ugv_distance += driven;
+            self.counters.rejected_commands += clamped as u64;
+        }
         let alive = self.uav.burn(&uav_limits, dt);
         self.counters.min_fuel = self.counters.min_fuel.min(self.uav.fuel);
         if let Some(tg) = process
@@ -424,6 +487,25 @@ impl World {
             return true;
         }
         self.after_tick(sink)
+    }
+
+    /// An external UGV's pose at t_(n+1) is its odometry; a breach it was judged guilty of is
+    /// logged then. Without one handed in, it stands where it was.
+    fn move_external_ugv(&mut self, sink: &mut dyn EventSink) {
+        let Some((pose, report)) = self.ugv_next.take() else {
+            return;
+        };
+        self.counters.ugv_distance += (pose.position - self.ugv.pose.position).norm();
+        self.ugv.pose = pose;
+        if let Some(f) = report {
+            sink.emit(
+                self.clock.at(self.clock.tick + 1),
+                Event::UgvFault {
+                    fault: f.kind,
+                    detail: f.detail,
+                },
+            );
+        }
     }
 
     /// The time limit, checked at t_(n+1).
