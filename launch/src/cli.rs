@@ -29,6 +29,8 @@ pub enum Command {
     Agent(AgentKind),
     /// The study: a grid of missions flown with every policy; runs.csv, summary.csv, plots.
     Sweep(SweepArgs),
+    /// How two studies of the same missions differ (say, at two ticks), policy by policy.
+    SweepDiff(SweepDiffArgs),
     /// Compare policies on your own scenario: N missions of it, flown by each policy, paired.
     Compare(CompareArgs),
     /// Draw a mission's picture (SVG) from its event log.
@@ -281,6 +283,19 @@ pub struct SweepArgs {
     /// Also write each mission's scenario file here (fly one with tether sim FILE --policy P).
     #[arg(long, value_name = "DIR", conflicts_with = "merge")]
     pub write_scenarios: Option<PathBuf>,
+}
+
+/// `tether sweep-diff` (docs/sweep.md, "Comparing two studies").
+#[derive(Debug, Args)]
+pub struct SweepDiffArgs {
+    /// The first study: its folder, or its runs.csv.
+    pub a: PathBuf,
+    /// The second study, of the same grid and seeds (it may differ in --dt, the priors or the
+    /// tether knobs, which do not change the missions).
+    pub b: PathBuf,
+    /// Also write the table as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: Option<PathBuf>,
 }
 
 /// `tether optimum` (docs/cli.md). It reads the scenario's hidden costs, as `clairvoyant`

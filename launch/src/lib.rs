@@ -88,6 +88,7 @@ pub fn dispatch(cli: Cli, out: &mut dyn std::io::Write) -> Result<u8, CliError> 
         }
         Command::Check(a) => check::run(&a, out),
         Command::Sweep(a) => sweep::run(&a, out),
+        Command::SweepDiff(a) => sweep::diff::run(&a, out),
         Command::Compare(a) => compare_cmd::run(&a, out),
         Command::Render(a) => render::run(&a, out),
         Command::Replay(a) => replay::run(&a, out),

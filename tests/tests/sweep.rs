@@ -583,3 +583,75 @@ fn bad_flags_are_usage_errors_naming_the_flag() {
         assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
     }
 }
+
+/// `tether sweep-diff`: two studies of the same grid at two ticks pair mission for mission; the
+/// means it prints are the runs' own, a study against itself moves nothing, and studies that
+/// share no mission are refused.
+#[test]
+fn sweep_diff_pairs_two_studies_of_the_same_missions() {
+    let (a, b, c) = (dir("diff_a"), dir("diff_b"), dir("diff_c"));
+    let policies = ["--policy", "paper,tether"];
+    sweep(&a, &[&policies[..], &["--dt", "0.1"]].concat());
+    sweep(&b, &[&policies[..], &["--dt", "0.05"]].concat());
+    sweep(&c, &[&policies[..], &["--seed-offset", "3"]].concat());
+    let csv = a.join("diff.csv");
+    let o = tether!(&[
+        "sweep-diff",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        csv.to_str().unwrap()
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(
+        text.contains("(dt 0.1 s)") && text.contains("(dt 0.05 s)"),
+        "{text}"
+    );
+    let rows = csv_rows(&csv);
+    let names: Vec<&str> = rows.iter().map(|r| r["policy"].as_str()).collect();
+    assert_eq!(names, ["paper", "tether", "optimum"]);
+    let (ra, rb) = (csv_rows(&a.join("runs.csv")), csv_rows(&b.join("runs.csv")));
+    for row in &rows[..2] {
+        let p = &row["policy"];
+        let done = |rs: &[HashMap<String, String>], seed: &str| {
+            rs.iter()
+                .find(|r| &r["policy"] == p && r["seed"] == seed && r["status"] == "completed")
+                .map(|r| r["mission_time"].parse::<f64>().unwrap())
+        };
+        let pairs: Vec<(f64, f64)> = ra
+            .iter()
+            .filter(|r| &r["policy"] == p)
+            .filter_map(|r| Some((done(&ra, &r["seed"])?, done(&rb, &r["seed"])?)))
+            .collect();
+        let n = pairs.len() as f64;
+        let mean_a = pairs.iter().map(|x| x.0).sum::<f64>() / n;
+        let mean_b = pairs.iter().map(|x| x.1).sum::<f64>() / n;
+        assert_eq!(row["paired"], pairs.len().to_string());
+        let got: f64 = row["mean_change_pct"].parse().unwrap();
+        assert!(
+            (got - (mean_b / mean_a - 1.0) * 100.0).abs() < 1e-9,
+            "{p}: {got}"
+        );
+    }
+    let same = tether!(&["sweep-diff", a.to_str().unwrap(), a.to_str().unwrap()]);
+    let same = stdout(&same);
+    assert!(
+        same.contains("| paper | 24 |") && same.contains("| +0.00 % | 0 | 0 |"),
+        "{same}"
+    );
+    let none = tether!(&["sweep-diff", a.to_str().unwrap(), c.to_str().unwrap()]);
+    assert_eq!(none.status.code(), Some(2));
+    assert!(
+        stderr(&none).contains("share no completed mission"),
+        "{}",
+        stderr(&none)
+    );
+    let missing = tether!(&["sweep-diff", a.to_str().unwrap(), "/nonexistent/study"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(
+        stderr(&missing).contains("/nonexistent/study"),
+        "{}",
+        stderr(&missing)
+    );
+}

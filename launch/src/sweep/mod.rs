@@ -8,6 +8,7 @@
 
 mod base;
 mod checkpoint;
+pub(crate) mod diff;
 pub(crate) mod grid;
 mod plots;
 pub(crate) mod record;
@@ -671,6 +672,19 @@ struct ShardFile {
     records: Vec<Record>,
 }
 
+/// The records of a runs.csv (`path` names it in errors, with the line).
+pub(crate) fn parse_runs(path: &Path, text: &str) -> Result<Vec<Record>, String> {
+    let at = |n: usize, m: String| format!("{}:{n}: {m}", path.display());
+    let mut lines = text.lines();
+    if lines.next() != Some(record::COLUMNS.join(",").as_str()) {
+        return Err(at(1, "not the runs.csv header of this version".into()));
+    }
+    lines
+        .enumerate()
+        .map(|(i, l)| Record::from_csv(l).map_err(|e| at(i + 2, e)))
+        .collect()
+}
+
 fn read_shard(given: &Path) -> Result<ShardFile, String> {
     let dir = if given.is_dir() {
         given.to_path_buf()
@@ -699,15 +713,7 @@ fn read_shard(given: &Path) -> Result<ShardFile, String> {
         }
         None => Shard::WHOLE,
     };
-    let at = |n: usize, m: String| format!("{}:{n}: {m}", path.display());
-    let mut lines = text.lines();
-    if lines.next() != Some(record::COLUMNS.join(",").as_str()) {
-        return Err(at(1, "not the runs.csv header of this version".into()));
-    }
-    let records = lines
-        .enumerate()
-        .map(|(i, l)| Record::from_csv(l).map_err(|e| at(i + 2, e)))
-        .collect::<Result<Vec<_>, _>>()?;
+    let records = parse_runs(&path, &text)?;
     Ok(ShardFile {
         dir,
         study,
