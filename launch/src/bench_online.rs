@@ -1,11 +1,12 @@
-//! `tether bench online`: the online planner's decision cost per tick, and the in-process
-//! engine's speed, on the paper scenario, a 100-target one and a 20,000-target one. Prints measured
-//! figures only.
+//! `tether bench online`: the online planner's decision cost per tick, the cost of a take-off's
+//! re-plan, and the in-process engine's speed, on the paper scenario, a 100-target one and a
+//! 20,000-target one. Prints measured figures only.
 
 use crate::cli::BenchOnlineArgs;
-use crate::engine::Lockstep;
+use crate::engine::{Decision, Lockstep};
 use crate::exit::CliError;
 use crate::input::load_scenario;
+use planner_core::Policy;
 use std::time::Instant;
 use world_sim::{NullSink, Scenario};
 
@@ -99,6 +100,17 @@ pub fn run(args: &BenchOnlineArgs, out: &mut dyn std::io::Write) -> Result<u8, C
     writeln!(out)?;
     writeln!(
         out,
+        "re-plan at a take-off, 100 targets (the decision that starts a segment):"
+    )?;
+    writeln!(
+        out,
+        "{:<17} {:>9} {:>9} {:>9} {:>9}",
+        "policy", "take-offs", "mean µs", "p99 µs", "max µs"
+    )?;
+    take_offs(&hundred, args.seconds, out)?;
+    writeln!(out)?;
+    writeln!(
+        out,
         "engine speed, no event log (Phase 1 included in missions/s, not in ticks/s):"
     )?;
     writeln!(
@@ -118,19 +130,8 @@ fn decision_costs(
     seconds: f64,
     out: &mut dyn std::io::Write,
 ) -> Result<(), CliError> {
-    let mut samples: Vec<u32> = Vec::new();
-    let start = Instant::now();
-    let mut seed = s.seed;
-    let mut largest = 0;
-    while start.elapsed().as_secs_f64() < seconds {
-        let mut sc = s.clone();
-        sc.seed = seed;
-        seed += 1;
-        let mut m = Lockstep::new(&sc, &mut NullSink)
-            .map_err(|e| CliError::Input(format!("{name}: {e}")))?;
-        largest = largest.max(m.largest_segment());
-        while !m.tick(&mut NullSink, Some(&mut samples)) {}
-    }
+    let (decisions, largest) = fly_timed(name, s, seconds)?;
+    let mut samples: Vec<u32> = decisions.iter().map(|d| d.ns).collect();
     samples.sort_unstable();
     let q = |p: f64| samples[((samples.len() - 1) as f64 * p) as usize];
     writeln!(
@@ -143,6 +144,69 @@ fn decision_costs(
         samples.last().copied().unwrap_or(0),
         format!("{largest} tgts")
     )?;
+    Ok(())
+}
+
+/// Missions of `s` under successive seeds for `seconds`, every UAV decision timed; with the
+/// largest Phase 1 segment met (targets).
+fn fly_timed(name: &str, s: &Scenario, seconds: f64) -> Result<(Vec<Decision>, usize), CliError> {
+    let mut decisions = Vec::new();
+    let start = Instant::now();
+    let mut seed = s.seed;
+    let mut largest = 0;
+    while start.elapsed().as_secs_f64() < seconds {
+        let mut sc = s.clone();
+        sc.seed = seed;
+        seed += 1;
+        let mut m = Lockstep::new(&sc, &mut NullSink)
+            .map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+        largest = largest.max(m.largest_segment());
+        while !m.tick(&mut NullSink, Some(&mut decisions)) {}
+    }
+    Ok((decisions, largest))
+}
+
+/// Take-offs on the 100-target mission, each policy: the decision that starts a segment
+/// (Case 5 for every policy, and `tether`'s re-cut of the tour ahead, with the uniform model's
+/// true mean declared as its prior and without one).
+fn take_offs(
+    hundred: &Scenario,
+    seconds: f64,
+    out: &mut dyn std::io::Write,
+) -> Result<(), CliError> {
+    let mean_cost = 20.0;
+    let runs: [(&str, Policy, Option<f64>); 3] = [
+        ("paper", Policy::Paper, None),
+        ("tether", Policy::Tether, Some(mean_cost)),
+        ("tether, no prior", Policy::Tether, None),
+    ];
+    for (label, policy, prior) in runs {
+        let mut s = hundred.clone();
+        s.params.planner.policy = policy;
+        s.params.planner.expected_cost = prior;
+        let (decisions, _) = fly_timed(label, &s, seconds)?;
+        let mut ns: Vec<u32> = decisions
+            .iter()
+            .filter(|d| d.take_off)
+            .map(|d| d.ns)
+            .collect();
+        ns.sort_unstable();
+        let n = ns.len().max(1);
+        let mean = ns.iter().map(|&x| x as f64).sum::<f64>() / n as f64;
+        let q = |p: f64| {
+            ns.get(((ns.len().max(1) - 1) as f64 * p) as usize)
+                .copied()
+                .unwrap_or(0)
+        };
+        writeln!(
+            out,
+            "{label:<17} {:>9} {:>9.1} {:>9.1} {:>9.1}",
+            ns.len(),
+            mean / 1e3,
+            q(0.99) as f64 / 1e3,
+            ns.last().copied().unwrap_or(0) as f64 / 1e3
+        )?;
+    }
     Ok(())
 }
 

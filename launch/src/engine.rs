@@ -3,6 +3,7 @@
 //! order, faults and barrier: only the transport is missing.
 
 use planner_core::PlanError;
+use planner_core::online::UavAction;
 use planner_core::optimum::Optimum;
 use planner_core::policy::Oracle;
 use protocol::driver::{Agent, AgentDriver};
@@ -17,6 +18,16 @@ pub struct Lockstep {
     world: WorldDriver,
     uav: AgentDriver<UavCore>,
     ugv: AgentDriver<UgvCore>,
+}
+
+/// One UAV decision as `bench online` times it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Decision {
+    /// ns of wall time for the UAV agent's step, planner included.
+    pub ns: u32,
+    /// The UAV takes off with this command: a segment starts (Case 5 and, for `tether`, the
+    /// re-cut of the tour ahead).
+    pub take_off: bool,
 }
 
 impl Lockstep {
@@ -54,9 +65,13 @@ impl Lockstep {
         })
     }
 
-    /// One tick. Returns true once the mission has ended. With `decision_ns`, the UAV's
-    /// decision time for this tick (planner included) is appended to it.
-    pub fn tick(&mut self, sink: &mut dyn EventSink, decision_ns: Option<&mut Vec<u32>>) -> bool {
+    /// One tick. Returns true once the mission has ended. With `decisions`, the UAV's decision
+    /// for this tick (its time, planner included, and whether it takes off) is appended to it.
+    pub fn tick(
+        &mut self,
+        sink: &mut dyn EventSink,
+        decisions: Option<&mut Vec<Decision>>,
+    ) -> bool {
         if self.world.done() {
             return true;
         }
@@ -68,10 +83,15 @@ impl Lockstep {
                 WorldOut::Spec(_) | WorldOut::Say(_) => {}
             }
         }
-        let start = decision_ns.is_some().then(Instant::now);
+        let start = decisions.is_some().then(Instant::now);
         let uav = self.uav.poll_step();
-        if let (Some(samples), Some(start)) = (decision_ns, start) {
-            samples.push(start.elapsed().as_nanos().min(u32::MAX as u128) as u32);
+        let ns = start.map(|s| s.elapsed().as_nanos().min(u32::MAX as u128) as u32);
+        let take_off = !self.world.uav_airborne()
+            && uav
+                .as_ref()
+                .is_some_and(|s| s.command.command.action != UavAction::Land);
+        if let (Some(samples), Some(ns)) = (decisions, ns) {
+            samples.push(Decision { ns, take_off });
         }
         if let Some(step) = uav {
             if let Some((seq, site)) = step.radio {

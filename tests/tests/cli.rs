@@ -185,3 +185,46 @@ fn tsp_errors_carry_the_line_number() {
         "{err}"
     );
 }
+
+/// `tether bench online` prints every figure it promises (values are the machine's; only their
+/// shape and their order are checked): three decision rows, a take-off row per policy with
+/// take-offs counted and mean <= p99 <= max, and three engine rows.
+#[test]
+fn bench_online_prints_every_figure() {
+    let o = tether!(&["bench", "online", "--seconds", "0.01"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    let rows = |after: &str, n: usize| -> Vec<Vec<String>> {
+        let block: Vec<&str> = text
+            .split(after)
+            .nth(1)
+            .unwrap_or_else(|| panic!("no {after:?} in {text}"))
+            .lines()
+            .skip(2)
+            .take(n)
+            .collect();
+        block
+            .iter()
+            .map(|l| l.split_whitespace().map(String::from).collect())
+            .collect()
+    };
+    let decisions = rows("decision cost per tick", 3);
+    assert_eq!(decisions.len(), 3, "{text}");
+    let take_offs = rows("re-plan at a take-off", 3);
+    for (row, name) in take_offs.iter().zip(["paper", "tether", "tether,"]) {
+        assert_eq!(row[0], name, "{text}");
+        let v: Vec<f64> = row[row.len() - 4..]
+            .iter()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert!(v[0] >= 1.0, "take-offs counted: {text}");
+        assert!(
+            v[1] <= v[3] && v[2] <= v[3],
+            "mean and p99 within the max: {text}"
+        );
+    }
+    let engine = rows("engine speed", 3);
+    let numbers = |r: &[String]| r[r.len() - 4..].iter().all(|x| x.parse::<f64>().is_ok());
+    assert!(engine.iter().all(|r| r.len() >= 5 && numbers(r)), "{text}");
+    assert!(decisions.iter().all(|r| r.len() >= 6), "{text}");
+}

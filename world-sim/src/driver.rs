@@ -335,6 +335,11 @@ impl WorldDriver {
         self.done || (self.got_uav && self.got_ugv)
     }
 
+    /// Whether the UAV is in the air (at the start of the tick being gathered).
+    pub fn uav_airborne(&self) -> bool {
+        self.world.uav_airborne()
+    }
+
     /// Whether the mission has ended.
     pub fn done(&self) -> bool {
         self.done
