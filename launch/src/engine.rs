@@ -20,6 +20,16 @@ pub struct Lockstep {
     ugv: AgentDriver<UgvCore>,
 }
 
+/// What a caller flying many policies on one mission computed once (a study's reference).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Known<'a> {
+    /// The optimum on the mission's tour for its hidden costs (only `clairvoyant` uses it).
+    pub optimum: Option<&'a Optimum>,
+    /// The TSP tour Phase 1 solves for the scenario's seed (targets in order): every policy cuts
+    /// the same tour, so it need not be solved again.
+    pub tour: Option<&'a [usize]>,
+}
+
 /// One UAV decision as `bench online` times it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Decision {
@@ -33,17 +43,18 @@ pub struct Decision {
 impl Lockstep {
     /// Builds the world and the agents (the UAV runs Phase 1 here) and logs `mission_start`.
     pub fn new(scenario: &Scenario, sink: &mut dyn EventSink) -> Result<Self, PlanError> {
-        Self::with_optimum(scenario, sink, None)
+        Self::with_known(scenario, sink, Known::default())
     }
 
-    /// As [`Lockstep::new`], with the optimum on the mission's tour for its hidden costs if the
-    /// caller has it (a study's reference): `clairvoyant` then flies it without computing it
-    /// again. Every other policy ignores it.
-    pub fn with_optimum(
+    /// As [`Lockstep::new`], with what a study has already computed for the mission (its
+    /// reference, [`Known`]): `clairvoyant` flies the optimum without computing it again, and
+    /// every policy's Phase 1 cuts the known tour instead of solving the TSP again.
+    pub fn with_known(
         scenario: &Scenario,
         sink: &mut dyn EventSink,
-        optimum: Option<&Optimum>,
+        known: Known,
     ) -> Result<Self, PlanError> {
+        let optimum = known.optimum;
         let mut world = WorldDriver::new(scenario, Mode::Lockstep);
         let spec = world.spec().clone();
         // The oracle input: only `clairvoyant` gets the hidden costs, and only here.
@@ -54,7 +65,7 @@ impl Lockstep {
             .needs_oracle()
             .then(|| scenario.draw_costs());
         let oracle = oracle.as_deref().map(|costs| Oracle { costs, optimum });
-        let uav = UavCore::with_oracle(&spec, oracle)?;
+        let uav = UavCore::with_tour(&spec, oracle, known.tour)?;
         let ugv = UgvCore::from_spec(&spec).expect("a UGV agent takes any spec");
         world.start(sink);
         while world.poll_out().is_some() {}
@@ -127,16 +138,16 @@ impl Lockstep {
 
 /// Runs one mission to its end. Fails only when the scenario cannot be planned.
 pub fn run_mission(scenario: &Scenario, sink: &mut dyn EventSink) -> Result<Summary, PlanError> {
-    run_mission_with(scenario, sink, None)
+    run_mission_with(scenario, sink, Known::default())
 }
 
-/// As [`run_mission`], with the optimum a caller already has (see [`Lockstep::with_optimum`]).
+/// As [`run_mission`], with what a caller already computed (see [`Lockstep::with_known`]).
 pub fn run_mission_with(
     scenario: &Scenario,
     sink: &mut dyn EventSink,
-    optimum: Option<&Optimum>,
+    known: Known,
 ) -> Result<Summary, PlanError> {
-    let mut m = Lockstep::with_optimum(scenario, sink, optimum)?;
+    let mut m = Lockstep::with_known(scenario, sink, known)?;
     while !m.tick(sink, None) {}
     Ok(m.summary())
 }

@@ -6,7 +6,7 @@ use crate::cli::OptimumArgs;
 use crate::exit::{CliError, EXIT_OK};
 use crate::input::load_scenario;
 use planner_core::optimum::{Optimum, OptimumOptions, lower_bound, optimum};
-use planner_core::{SegmentOptions, plan_mission};
+use planner_core::{SegmentOptions, segment_tour, tsp_order};
 use world_sim::Scenario;
 
 /// A mission's references, s: the optimum on its tour (`None` when no choice of sites flies
@@ -17,6 +17,8 @@ pub struct Reference {
     pub lower_bound: f64,
     /// m, the tour's length.
     pub tour_length: f64,
+    /// The TSP tour (targets in the solver's order) Phase 1 solves for the scenario's seed.
+    pub order: Vec<usize>,
 }
 
 /// The references of `scenario` with candidates every `spacing_m` metres: the tour is the one
@@ -27,7 +29,12 @@ pub fn reference(scenario: &Scenario, spacing_m: f64) -> Result<Reference, Strin
         seed: scenario.seed,
         tsp_kicks: None,
     };
-    let plan = plan_mission(params, options).map_err(|e| format!("no tour: {e}"))?;
+    params
+        .check()
+        .map_err(|e| format!("no tour: {}", planner_core::PlanError::from(e)))?;
+    // The TSP's own order, which Phase 1 cuts for every policy (a plan's order may be reversed).
+    let tour = tsp_order(params, options);
+    let plan = segment_tour(params, &tour).map_err(|e| format!("no tour: {e}"))?;
     let costs = scenario.draw_costs();
     let o = OptimumOptions {
         spacing_m,
@@ -42,6 +49,7 @@ pub fn reference(scenario: &Scenario, spacing_m: f64) -> Result<Reference, Strin
         optimum: best,
         lower_bound: lower_bound(params, plan.tour_length, &costs),
         tour_length: plan.tour_length,
+        order: tour,
     })
 }
 

@@ -10,7 +10,7 @@ use crate::optimum::{self, Optimum, OptimumOptions};
 use crate::params::MissionParams;
 use crate::plan::Plan;
 pub use crate::planner_params::{PlannerParams, Policy, PolicyError, UnknownPolicy};
-use crate::segment::{PlanError, SegmentOptions, plan_mission_budgeted};
+use crate::segment::{PlanError, SegmentOptions, plan_mission_budgeted, segment_tour_budgeted};
 
 /// `tether` budgets this multiple of the expected cost per target: a segment's costs vary
 /// around their mean, and an overrun costs more (a backtrack, deferrals, at worst a restart)
@@ -96,8 +96,24 @@ pub fn phase1_plan(
     dt: f64,
     oracle: Option<Oracle>,
 ) -> Result<Plan, PlanError> {
+    phase1_plan_on(params, options, dt, oracle, None)
+}
+
+/// As [`phase1_plan`], on `tour` when the caller already solved the TSP these `options` give
+/// (a study flies every policy on one mission: the tour is the same for all, so it is solved
+/// once). A `tour` that does not visit every target once is ignored.
+pub fn phase1_plan_on(
+    params: &MissionParams,
+    options: SegmentOptions,
+    dt: f64,
+    oracle: Option<Oracle>,
+    tour: Option<&[usize]>,
+) -> Result<Plan, PlanError> {
     let budget = phase1_budget(params, oracle.map(|o| o.costs))?;
-    let cut = plan_mission_budgeted(params, options, &budget)?;
+    let cut = match tour.filter(|t| visits_every_target(t, params.targets.len())) {
+        Some(t) => segment_tour_budgeted(params, t, &budget)?,
+        None => plan_mission_budgeted(params, options, &budget)?,
+    };
     let (Policy::Clairvoyant, Some(oracle)) = (params.planner.policy, oracle) else {
         return Ok(cut);
     };
@@ -113,6 +129,15 @@ pub fn phase1_plan(
     Ok(best
         .and_then(|x| optimum::plan_of(params, &x))
         .unwrap_or(cut))
+}
+
+/// Whether `tour` is a permutation of the `n` targets.
+fn visits_every_target(tour: &[usize], n: usize) -> bool {
+    let mut seen = vec![false; n];
+    tour.len() == n
+        && tour
+            .iter()
+            .all(|&t| t < n && !std::mem::replace(&mut seen[t], true))
 }
 
 /// Caps every budget at [`MAX_BUDGET_SHARE`] of the usable tank (negative or NaN read as 0).
@@ -168,6 +193,37 @@ impl CostEstimate {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_known_tour_gives_the_plan_phase1_would_solve_and_a_wrong_one_is_ignored() {
+        use nalgebra::Point2;
+        let targets: Vec<Point2<f64>> = (0..12)
+            .map(|i| Point2::new((i * 7 % 50) as f64, (i * 13 % 50) as f64))
+            .collect();
+        let mut params = crate::fixtures::paper_like(targets);
+        params.uav.fuel_capacity = 80.0;
+        let options = SegmentOptions {
+            seed: 5,
+            tsp_kicks: None,
+        };
+        for policy in [Policy::Paper, Policy::Tether] {
+            params.planner.policy = policy;
+            params.planner.expected_cost = Some(3.0);
+            let solved = phase1_plan(&params, options, 0.05, None).unwrap();
+            let tour = crate::segment::tsp_order(&params, options);
+            let known = phase1_plan_on(&params, options, 0.05, None, Some(&tour)).unwrap();
+            assert_eq!(known, solved, "{policy:?}");
+            let mut twice = tour.clone();
+            twice[1] = twice[0];
+            for bad in [&tour[1..], &twice[..]] {
+                let ignored = phase1_plan_on(&params, options, 0.05, None, Some(bad)).unwrap();
+                assert_eq!(
+                    ignored, solved,
+                    "{policy:?}: a tour that is not a permutation"
+                );
+            }
+        }
+    }
 
     #[test]
     fn names_round_trip() {

@@ -108,6 +108,12 @@ pub fn plan_mission_budgeted(
     budget: &[f64],
 ) -> Result<Plan, PlanError> {
     params.check()?;
+    segment_tour_budgeted(params, &tsp_order(params, options), budget)
+}
+
+/// Phase 1's TSP tour over depot and targets: the targets in the order the solver returns
+/// them, before segmentation picks a direction (a plan's `order` may be its reverse).
+pub fn tsp_order(params: &MissionParams, options: SegmentOptions) -> Vec<usize> {
     let mut cities = Vec::with_capacity(params.targets.len() + 1);
     cities.push(params.depot);
     cities.extend_from_slice(&params.targets);
@@ -120,8 +126,7 @@ pub fn plan_mission_budgeted(
         StopRule::Kicks(kicks),
     );
     // City 0 is the depot; city i + 1 is target i.
-    let order: Vec<usize> = tour.order[1..].iter().map(|&c| c - 1).collect();
-    segment_tour_budgeted(params, &order, budget)
+    tour.order[1..].iter().map(|&c| c - 1).collect()
 }
 
 /// Cuts the tour `depot -> order -> depot` into segments (both directions tried).

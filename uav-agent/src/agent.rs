@@ -1,7 +1,7 @@
 //! The UAV agent's state machine: see the crate documentation.
 
 use planner_core::online::{OnlinePlanner, UgvReport};
-use planner_core::policy::{Oracle, phase1_plan};
+use planner_core::policy::{Oracle, phase1_plan_on};
 use planner_core::{Plan, PlanError, SegmentOptions};
 use protocol::{MissionSpec, SiteUpdate, UavCommand, UavObservation, UgvStatus};
 
@@ -29,12 +29,24 @@ impl UavAgent {
         seed: u64,
         oracle: Option<Oracle>,
     ) -> Result<Self, PlanError> {
+        Self::with_tour(spec, dt, seed, oracle, None)
+    }
+
+    /// As [`UavAgent::with_oracle`], on the TSP tour its seed gives when the caller has already
+    /// solved it (`planner_core::policy::phase1_plan_on`): the in-process engine of a study.
+    pub fn with_tour(
+        spec: MissionSpec,
+        dt: f64,
+        seed: u64,
+        oracle: Option<Oracle>,
+        tour: Option<&[usize]>,
+    ) -> Result<Self, PlanError> {
         planner_core::online::check_online(&spec, dt)?;
         let options = SegmentOptions {
             seed,
             tsp_kicks: None,
         };
-        let phase1 = phase1_plan(&spec, options, dt, oracle)?;
+        let phase1 = phase1_plan_on(&spec, options, dt, oracle, tour)?;
         Ok(Self {
             planner: OnlinePlanner::new(spec, phase1.clone(), dt),
             phase1,

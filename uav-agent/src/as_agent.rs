@@ -20,7 +20,17 @@ impl UavCore {
     /// As [`Agent::from_spec`], handed the true processing costs for the `clairvoyant` policy:
     /// only the in-process engine has them to give.
     pub fn with_oracle(spec: &SpecMsg, oracle: Option<Oracle>) -> Result<Self, PlanError> {
-        let agent = UavAgent::with_oracle(spec.spec.clone(), spec.dt, spec.seed, oracle)?;
+        Self::with_tour(spec, oracle, None)
+    }
+
+    /// As [`UavCore::with_oracle`], on a TSP tour the caller already solved for this spec's
+    /// seed (a study's in-process engine; see `UavAgent::with_tour`).
+    pub fn with_tour(
+        spec: &SpecMsg,
+        oracle: Option<Oracle>,
+        tour: Option<&[usize]>,
+    ) -> Result<Self, PlanError> {
+        let agent = UavAgent::with_tour(spec.spec.clone(), spec.dt, spec.seed, oracle, tour)?;
         Ok(Self {
             agent,
             command: UavCommand {

@@ -429,9 +429,10 @@ pub fn notes(grid: &Grid) -> Vec<String> {
 }
 
 /// Flies one run (a mission the planner refuses is a failed run, not an error); `reference`
-/// holds the mission's optimum and lower bound (`None`: the mission has no tour) once any of
-/// its runs computed them. `clairvoyant` flies that optimum when it was computed at the spacing
-/// its Phase 1 uses, instead of computing it again.
+/// holds the mission's tour, optimum and lower bound (`None`: the mission has no tour) once any
+/// of its runs computed them. Every policy's Phase 1 cuts that tour instead of solving the TSP
+/// again, and `clairvoyant` flies that optimum when it was computed at the spacing its Phase 1
+/// uses, instead of computing it again.
 fn fly(
     grid: &Grid,
     r: &RunSpec,
@@ -446,7 +447,11 @@ fn fly(
         .as_ref()
         .filter(|_| grid.optimum_spacing == OPTIMUM_SPACING_M)
         .and_then(|x| x.optimum.as_ref());
-    let summary = match run_mission_with(&scenario, &mut NullSink, shared) {
+    let known = crate::engine::Known {
+        optimum: shared,
+        tour: reference.as_ref().map(|x| x.order.as_slice()),
+    };
+    let summary = match run_mission_with(&scenario, &mut NullSink, known) {
         Ok(s) => s,
         Err(e) => world_sim::Summary::unplannable(scenario.params.targets.len(), e.to_string()),
     };
