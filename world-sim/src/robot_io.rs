@@ -5,12 +5,12 @@
 //! (`robot::ExternalUgv`); what is not odometry in frame `map` is counted and named once.
 
 use crate::driver::WorldDriver;
-use crate::shell::TelemetrySink;
 use nalgebra::Point2;
 use planner_core::Pose;
 use protocol::ros2::FRAME;
 use protocol::ros2::ugv::decode_odometry;
 use protocol::ros2_bus::OdometrySample;
+use protocol::ros2_bus::Ros2Bus;
 use std::time::{Duration, Instant};
 
 /// Wall clock between repeated clocks while the first odometry is awaited.
@@ -37,15 +37,18 @@ impl RobotIo {
     /// (the join timeout). Without an answer the driver's start ends the mission as silent.
     pub(crate) async fn first_pose(
         &mut self,
-        tee: &mut TelemetrySink<'_>,
+        ros2: &mut Option<Ros2Bus>,
         driver: &mut WorldDriver,
         timeout_s: f64,
     ) {
-        if let Some(r) = &mut tee.ros2 {
+        if let Some(r) = ros2 {
             r.clock(0.0).await;
         }
         let wall = Duration::from_secs_f64(timeout_s);
-        if !self.await_tick(tee, driver, 0.0, wall, FIRST_RECLOCK).await {
+        if !self
+            .await_tick(ros2, driver, 0.0, wall, FIRST_RECLOCK)
+            .await
+        {
             protocol::say!(
                 "world-sim: no odometry on /tether/ugv/odom answered /clock at t = 0 within {timeout_s} s (--join-timeout): is the robot running, on this ROS domain, and connected to the router --ros2-connect names?"
             );
@@ -59,7 +62,7 @@ impl RobotIo {
     /// twist gets the rest of the tick's wall time to arrive before the robot integrates it.
     pub(crate) async fn drive(
         &mut self,
-        tee: &mut TelemetrySink<'_>,
+        ros2: &mut Option<Ros2Bus>,
         driver: &mut WorldDriver,
         rtf: f64,
         due: Option<Instant>,
@@ -71,7 +74,7 @@ impl RobotIo {
             return;
         };
         let t = driver.clock().at(tick);
-        if let Some(r) = &mut tee.ros2 {
+        if let Some(r) = ros2.as_mut() {
             r.twist(twist).await;
             if let Some(due) = due {
                 tokio::time::sleep_until(due.into()).await;
@@ -80,21 +83,21 @@ impl RobotIo {
         }
         let wall = Duration::from_secs_f64(bound / rtf);
         let every = (wall / 4).max(MIN_RECLOCK);
-        self.await_tick(tee, driver, t, wall, every).await;
+        self.await_tick(ros2, driver, t, wall, every).await;
     }
 
     /// Feeds samples to the driver until the awaited tick's odometry is in (true) or `wall`
     /// has passed, republishing the clock at `t` every `every`.
     async fn await_tick(
         &mut self,
-        tee: &mut TelemetrySink<'_>,
+        ros2: &mut Option<Ros2Bus>,
         driver: &mut WorldDriver,
         t: f64,
         wall: Duration,
         every: Duration,
     ) -> bool {
         let deadline = Instant::now() + wall;
-        let Some(ros2) = tee.ros2.as_mut() else {
+        let Some(ros2) = ros2.as_mut() else {
             return false;
         };
         while driver.awaiting_odometry().is_some() {

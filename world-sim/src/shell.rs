@@ -453,7 +453,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     let mut robot = crate::robot_io::RobotIo::default();
     if args.ros2.external_ugv() {
         robot
-            .first_pose(&mut tee, &mut driver, args.join_timeout)
+            .first_pose(&mut tee.ros2, &mut driver, args.join_timeout)
             .await;
     }
     driver.start(&mut tee);
@@ -501,7 +501,9 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         if let Err(code) = io.gather(&mut driver, next, stall, &mut tee).await {
             return code;
         }
-        robot.drive(&mut tee, &mut driver, args.rtf, next).await;
+        robot
+            .drive(&mut tee.ros2, &mut driver, args.rtf, next)
+            .await;
         driver.step(&mut tee);
         tee.publish().await;
         if last_progress.elapsed() >= Duration::from_secs(2) {
@@ -567,11 +569,11 @@ fn summary_line(
 
 /// The world's sink in a process: the log (file or nothing), telemetry while watched, and the
 /// ROS 2 topics with `--ros2`.
-pub(crate) struct TelemetrySink<'a> {
+struct TelemetrySink<'a> {
     inner: &'a mut dyn EventSink,
     telemetry: ObserverPub,
     pending: Vec<String>,
-    pub(crate) ros2: Option<protocol::ros2_bus::Ros2Bus>,
+    ros2: Option<protocol::ros2_bus::Ros2Bus>,
 }
 
 impl EventSink for TelemetrySink<'_> {
@@ -600,7 +602,7 @@ impl EventSink for TelemetrySink<'_> {
 
 impl TelemetrySink<'_> {
     /// Publishes what the last tick logged. A failed put loses a line for observers only.
-    pub(crate) async fn publish(&mut self) {
+    async fn publish(&mut self) {
         for line in self.pending.drain(..) {
             self.telemetry.put(line).await;
         }
