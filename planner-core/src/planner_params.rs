@@ -77,6 +77,21 @@ impl FromStr for Policy {
     }
 }
 
+/// `tether` budgets this multiple of the expected cost per target: a segment's costs vary
+/// around their mean, and an overrun costs more (a backtrack, deferrals, at worst a restart)
+/// than the spare fuel of an underrun. Chosen on a tuning grid disjoint from the default study
+/// (docs/policies.md): 1.0 -20.2 %, 1.15 -22.6 %, 1.3 -23.4 %, 1.45 -22.7 %, 1.6 -21.5 % mission
+/// time against `paper`.
+pub const TETHER_MARGIN: f64 = 1.3;
+
+/// `tether` can move the site on along the tour when a target finishes under budget, as far as
+/// both vehicles reach with `planner.tether_extend` times the cost estimate budgeted for each
+/// target ahead. Off by default (0): on two tuning grids it shortens missions on average (2 at
+/// its best, docs/policies.md), but it lengthens the paper mission with its prior from 211.2 s
+/// to 239.6 s and the worst missions of a lognormal grid, each by an abandoned target after a
+/// move.
+pub const TETHER_EXTEND: f64 = 0.0;
+
 /// The planner's configuration: public, declared by the operator in the scenario's `[planner]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct PlannerParams {
@@ -86,10 +101,10 @@ pub struct PlannerParams {
     /// Fuel units Phase 1 budgets for every target under `reserve`.
     pub reserve_per_target: Option<f64>,
     /// `tether`: the multiple of its cost estimate budgeted per target when it cuts the tour
-    /// (default [`crate::policy::TETHER_MARGIN`]).
+    /// (default [`TETHER_MARGIN`]).
     pub tether_margin: Option<f64>,
     /// `tether`: the multiple of its cost estimate budgeted per target ahead when a target
-    /// finishes under budget and the site moves on (default [`crate::policy::TETHER_EXTEND`]:
+    /// finishes under budget and the site moves on (default [`TETHER_EXTEND`]:
     /// 0, the site never moves on).
     pub tether_extend: Option<f64>,
 }
@@ -114,12 +129,12 @@ pub enum PolicyError {
 impl PlannerParams {
     /// `tether`'s cut margin, declared or the default.
     pub fn tether_margin(&self) -> f64 {
-        self.tether_margin.unwrap_or(crate::policy::TETHER_MARGIN)
+        self.tether_margin.unwrap_or(TETHER_MARGIN)
     }
 
     /// `tether`'s budget multiple for moving the site on, declared or the default.
     pub fn tether_extend(&self) -> f64 {
-        self.tether_extend.unwrap_or(crate::policy::TETHER_EXTEND)
+        self.tether_extend.unwrap_or(TETHER_EXTEND)
     }
 
     /// The reserve `reserve` budgets per target: declared, else twice the expected cost.

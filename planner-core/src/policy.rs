@@ -9,23 +9,10 @@
 use crate::optimum::{self, Optimum, OptimumOptions};
 use crate::params::MissionParams;
 use crate::plan::Plan;
-pub use crate::planner_params::{PlannerParams, Policy, PolicyError, UnknownPolicy};
+pub use crate::planner_params::{
+    PlannerParams, Policy, PolicyError, TETHER_EXTEND, TETHER_MARGIN, UnknownPolicy,
+};
 use crate::segment::{PlanError, SegmentOptions, plan_mission_budgeted, segment_tour_budgeted};
-
-/// `tether` budgets this multiple of the expected cost per target: a segment's costs vary
-/// around their mean, and an overrun costs more (a backtrack, deferrals, at worst a restart)
-/// than the spare fuel of an underrun. Chosen on a tuning grid disjoint from the default study
-/// (docs/policies.md): 1.0 -20.2 %, 1.15 -22.6 %, 1.3 -23.4 %, 1.45 -22.7 %, 1.6 -21.5 % mission
-/// time against `paper`.
-pub const TETHER_MARGIN: f64 = 1.3;
-
-/// `tether` can move the site on along the tour when a target finishes under budget, as far as
-/// both vehicles reach with `planner.tether_extend` times the cost estimate budgeted for each
-/// target ahead. Off by default (0): on two tuning grids it shortens missions on average (2 at
-/// its best, docs/policies.md), but it lengthens the paper mission with its prior from 211.2 s
-/// to 239.6 s and the worst missions of a lognormal grid, each by an abandoned target after a
-/// move.
-pub const TETHER_EXTEND: f64 = 0.0;
 
 /// `tether` re-cuts the tour ahead when its cost estimate moved by more than this share since
 /// the last cut (or the site left the plan).

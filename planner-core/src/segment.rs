@@ -33,7 +33,7 @@ pub enum PlanError {
     #[error(transparent)]
     Params(#[from] ParamsError),
     #[error(transparent)]
-    Policy(#[from] crate::policy::PolicyError),
+    Policy(#[from] crate::planner_params::PolicyError),
     #[error(
         "no segmentation exists: the tour cannot be followed past {arc:.2} m of {length:.2} m \
          (near ({x:.2}, {y:.2})): the UGV cannot drive a hop there within the UAV's endurance of \
