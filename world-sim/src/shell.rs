@@ -423,6 +423,45 @@ async fn conclude(
     code
 }
 
+/// One tick of the world process: paced, handed out, its commands gathered, the external UGV
+/// driven, stepped and published.
+struct Tick<'a> {
+    args: &'a WorldArgs,
+    /// Lockstep: how long a tick waits for a command the world still expects.
+    stall: Duration,
+    robot: &'a mut crate::robot_io::RobotIo,
+}
+
+impl Tick<'_> {
+    async fn fly(
+        self,
+        io: &mut WorldIo,
+        driver: &mut WorldDriver,
+        tee: &mut TelemetrySink<'_>,
+        pace: &mut Pacer,
+    ) -> Result<(), u8> {
+        let clock = driver.clock();
+        if let Some(stalled) = pace.wait(clock.now()).await {
+            protocol::say!(
+                "world-sim: stalled for {:.2} s wall before t = {:.2} s sim (tick {}); the clock goes on from here",
+                stalled.as_secs_f64(),
+                clock.now(),
+                clock.tick
+            );
+        }
+        driver.tick_due(tee);
+        let next = pace.due(clock.at(clock.tick + 1));
+        io.flush(driver).await?;
+        io.gather(driver, next, self.stall, tee).await?;
+        self.robot
+            .drive(&mut tee.ros2, driver, self.args.rtf, next)
+            .await;
+        driver.step(tee);
+        tee.publish().await;
+        Ok(())
+    }
+}
+
 async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) -> u8 {
     let bus = match protocol::shell::open(&args.net.options(), Role::World).await {
         Ok(b) => b,
@@ -484,28 +523,14 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
             stopped = Some(cause);
             break;
         }
-        let clock = driver.clock();
-        if let Some(stalled) = pace.wait(clock.now()).await {
-            protocol::say!(
-                "world-sim: stalled for {:.2} s wall before t = {:.2} s sim (tick {}); the clock goes on from here",
-                stalled.as_secs_f64(),
-                clock.now(),
-                clock.tick
-            );
-        }
-        driver.tick_due(&mut tee);
-        let next = pace.due(clock.at(clock.tick + 1));
-        if let Err(code) = io.flush(&mut driver).await {
+        let tick = Tick {
+            args,
+            stall,
+            robot: &mut robot,
+        };
+        if let Err(code) = tick.fly(&mut io, &mut driver, &mut tee, &mut pace).await {
             return code;
         }
-        if let Err(code) = io.gather(&mut driver, next, stall, &mut tee).await {
-            return code;
-        }
-        robot
-            .drive(&mut tee.ros2, &mut driver, args.rtf, next)
-            .await;
-        driver.step(&mut tee);
-        tee.publish().await;
         if last_progress.elapsed() >= Duration::from_secs(2) {
             last_progress = Instant::now();
             let c = driver.clock();
