@@ -21,8 +21,10 @@ pub mod policy;
 mod rng;
 mod segment;
 mod tick_grid;
+mod ticks;
 pub mod tsp;
 pub mod tsplib;
+mod ugv_bound;
 mod ugv_time;
 mod validate;
 

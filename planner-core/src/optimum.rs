@@ -10,7 +10,10 @@
 //! radio's declared `max_delay`, rounded up; the next hop is timed from the site); a UAV that arrives first hovers
 //! and burns, so the segment's fuel is its ticks' burn, and the tick that would reach the
 //! reserve is never flown. Each stop adds the refuel ticks; both vehicles end at the depot, where
-//! the UAV lands once within the rendezvous radius of the waiting UGV.
+//! the UAV lands once within the rendezvous radius of the waiting UGV. A segment must also pass
+//! the online planner's own take-off check (`take_off`), which bounds the UGV more strictly
+//! than the time counted here: a site the planner would move back at take-off is never chosen,
+//! so the optimum is a plan the string model flies as it is.
 //!
 //! The UGV's heading on arrival depends on the site it came from, so each candidate keeps a
 //! set of labels (ticks, heading). A label is dropped only when another reaches the same
@@ -211,13 +214,20 @@ struct Candidate {
 }
 
 /// One way to reach a candidate: ticks since take-off from the depot, the UGV's heading there,
-/// and where it came from (candidate, label) for the sites.
+/// whether the landing UAV stopped it short of the site, and where it came from (candidate,
+/// label) for the sites.
 #[derive(Debug, Clone, Copy)]
 struct Label {
     ticks: u64,
     heading: f64,
     /// rad, the heading modulo pi (0..pi): the UGV drives either way.
     axis: f64,
+    /// The UAV landed before the UGV stood on the site: it waits up to a rendezvous radius
+    /// short of it, which the next take-off check must allow for.
+    held: bool,
+    /// rad the real heading may differ from `heading`, the UGV having set off from up to a
+    /// rendezvous radius away from the previous site.
+    slop: f64,
     pred: (usize, usize),
 }
 
@@ -227,9 +237,20 @@ impl Label {
             ticks,
             heading,
             axis: heading.rem_euclid(PI),
+            held: false,
+            slop: 0.0,
             pred,
         }
     }
+}
+
+/// The UGV's drive of one segment: ticks until the UAV may land on it (within the rendezvous
+/// radius), ticks until it stands on the site, and its heading there.
+#[derive(Debug, Clone, Copy)]
+struct Arrival {
+    ticks: u64,
+    on_site: u64,
+    heading: f64,
 }
 
 /// A segment's UAV ticks, and a floor under its ticks whatever the UGV's heading.
@@ -238,6 +259,9 @@ struct Floor {
     uav: u64,
     segment: u64,
 }
+
+mod take_off;
+use take_off::TakeOff;
 
 /// The programme on one direction of the tour.
 struct Programme<'a> {
@@ -254,6 +278,8 @@ struct Programme<'a> {
     /// Most airborne ticks in one segment.
     max_ticks: u64,
     refuel_ticks: u64,
+    /// The online planner's take-off check: a segment it would cut short is never chosen.
+    take_off: TakeOff<'a>,
 }
 
 impl<'a> Programme<'a> {
@@ -295,27 +321,19 @@ impl<'a> Programme<'a> {
             dt: o.dt,
             max_ticks: max_ticks.saturating_sub(1),
             refuel_ticks: ticks_covering(u.refuel_time, o.dt),
+            take_off: TakeOff::new(params, o.dt),
         })
     }
 
     /// The UAV's ticks from candidate `a` to candidate `b` (`a` before `b`).
     fn uav_ticks(&self, a: &Candidate, b: &Candidate) -> u64 {
-        let speed = self.params.uav.speed;
-        let leg = |m: f64| ticks_covering(m / speed, self.dt);
-        let own = |c: &Candidate, processed: bool| if processed { self.work[c.vertex] } else { 0 };
-        if a.vertex == b.vertex {
-            return leg(b.offset - a.offset) + own(a, !a.done && b.done);
-        }
-        let edge = self.path.vertex_arc(a.vertex + 1) - self.path.vertex_arc(a.vertex);
-        let first = leg(edge - a.offset) + own(a, !a.done);
-        let middle = self.flown[b.vertex] - self.flown[a.vertex + 1] + self.worked[b.vertex]
-            - self.worked[a.vertex + 1];
-        let ticks = first + middle + leg(b.offset) + own(b, b.done);
+        let ticks = self.flight_ticks(a, b) + self.work_ticks(a, b);
         if b.vertex + 1 < self.path.vertex_count() {
             return ticks;
         }
         // Home: the UAV lands on the UGV waiting at the depot once within the rendezvous
         // radius, so the last leg is that much shorter.
+        let leg = |m: f64| ticks_covering(m / self.params.uav.speed, self.dt);
         let last = b.vertex - 1;
         let edge = self.path.vertex_arc(b.vertex) - self.path.vertex_arc(last);
         let from = if a.vertex == last { a.offset } else { 0.0 };
@@ -323,14 +341,52 @@ impl<'a> Programme<'a> {
         ticks - leg(edge - from) + leg((edge - from - r).max(0.0))
     }
 
-    /// The UGV's ticks from `a` (heading `heading`) until it is close enough at `b` for the
-    /// UAV to land (`rendezvous_radius`), with its heading on arrival.
-    fn ugv_ticks(&self, a: &Candidate, heading: f64, b: &Candidate) -> (u64, f64) {
+    /// Whether the UAV's tank covers the segment from `a` to `b` as the online planner counts
+    /// it: every leg in full (also the last one home, which the landing may cut short) plus
+    /// the processing, and the flight alone within what it takes off for. A segment of no
+    /// length (landing just before and just after one target) is not one: the planner's
+    /// segments lie along the tour.
+    fn uav_fits(&self, a: &Candidate, b: &Candidate) -> bool {
+        if a.vertex == b.vertex && a.offset == b.offset {
+            return false;
+        }
+        let flight = self.flight_ticks(a, b);
+        self.take_off.uav_allows(flight) && flight + self.work_ticks(a, b) <= self.max_ticks
+    }
+
+    /// The UAV's ticks of flight from `a` to `b`, each leg rounded up as the world flies it.
+    fn flight_ticks(&self, a: &Candidate, b: &Candidate) -> u64 {
+        let leg = |m: f64| ticks_covering(m / self.params.uav.speed, self.dt);
+        if a.vertex == b.vertex {
+            return leg(b.offset - a.offset);
+        }
+        let edge = self.path.vertex_arc(a.vertex + 1) - self.path.vertex_arc(a.vertex);
+        leg(edge - a.offset) + self.flown[b.vertex] - self.flown[a.vertex + 1] + leg(b.offset)
+    }
+
+    /// The ticks of processing between `a` and `b`: the targets after `a` up to `b`.
+    fn work_ticks(&self, a: &Candidate, b: &Candidate) -> u64 {
+        let own = |c: &Candidate, processed: bool| if processed { self.work[c.vertex] } else { 0 };
+        if a.vertex == b.vertex {
+            return own(a, !a.done && b.done);
+        }
+        own(a, !a.done) + self.worked[b.vertex] - self.worked[a.vertex + 1] + own(b, b.done)
+    }
+
+    /// The UGV's drive from `a` (heading `heading`) to `b`; `held`: it set off from up to a
+    /// rendezvous radius short of `a`, so it may stand on `b` that much later.
+    fn ugv_ticks(&self, a: &Candidate, heading: f64, held: bool, b: &Candidate) -> Arrival {
         let ugv = &self.params.ugv;
         let m = ugv_motion(ugv, Pose::new(a.point, heading), b.point);
-        let short = m.distance.min(self.params.rendezvous_radius) / ugv.speed;
-        let bound = m.time - short + self.params.comms.max_delay;
-        (ticks_covering(bound, self.dt), m.final_heading)
+        let r = self.params.rendezvous_radius;
+        let short = m.distance.min(r) / ugv.speed;
+        let late = self.params.comms.max_delay;
+        let lag = if held { r / ugv.speed } else { 0.0 };
+        Arrival {
+            ticks: ticks_covering(m.time - short + late, self.dt),
+            on_site: ticks_covering(m.time + late + lag, self.dt),
+            heading: m.final_heading,
+        }
     }
 
     fn solve(&self) -> Option<Optimum> {
@@ -434,8 +490,12 @@ impl<'a> Programme<'a> {
     }
 
     /// The UAV's ticks from `ci` to `cj` and a floor under the segment's ticks (the UGV's
-    /// straight drive without turning); `None` when even that is beyond a tank.
+    /// straight drive without turning); `None` when even that is beyond a tank, or the UAV's
+    /// part beyond what the planner flies ([`Programme::uav_fits`]).
     fn floor(&self, ci: &Candidate, cj: &Candidate) -> Option<Floor> {
+        if !self.uav_fits(ci, cj) {
+            return None;
+        }
         let uav = self.uav_ticks(ci, cj);
         let gap = (cj.point - ci.point).norm() - self.params.rendezvous_radius;
         let drive = gap.max(0.0) / self.params.ugv.speed;
@@ -468,13 +528,21 @@ impl<'a> Programme<'a> {
                 start + nearest_axis(&from[start..start + len], b)
             };
             start += len;
-            let (ugv, heading) = self.ugv_ticks(ci, from[k].heading, cj);
-            let segment = f.uav.max(ugv);
-            if segment > self.max_ticks {
+            let l = &from[k];
+            let ugv = self.ugv_ticks(ci, l.heading, l.held, cj);
+            let segment = f.uav.max(ugv.ticks);
+            let t = &self.take_off;
+            if segment > self.max_ticks
+                || !t.ugv_allows(ci.point, l.heading, l.held, l.slop, cj.point)
+            {
                 continue;
             }
             if best.is_none_or(|b| ticks + segment < b.ticks) {
-                best = Some(Label::new(ticks + segment, heading, (i, k)));
+                best = Some(Label {
+                    held: f.uav < ugv.on_site,
+                    slop: t.heading_slop(ci.point, l.held, cj.point),
+                    ..Label::new(ticks + segment, ugv.heading, (i, k))
+                });
             }
         }
         best
@@ -554,6 +622,9 @@ impl Open {
 /// Whether label `a` dominates `b` at one candidate: `a` is no later even after turning to
 /// `b`'s heading.
 fn dominates(a: &Label, b: &Label, turn_rate: f64, dt: f64) -> bool {
+    if (a.held && !b.held) || a.slop > b.slop {
+        return false;
+    }
     let gap = (a.axis - b.axis).abs();
     let turn = gap.min(PI - gap) / turn_rate;
     a.ticks as f64 * dt + turn <= b.ticks as f64 * dt + 1e-12

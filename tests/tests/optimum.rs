@@ -87,7 +87,8 @@ fn bad_input_is_a_usage_error() {
 }
 
 /// Over a small grid of every cost model, no completed run is faster than its mission's
-/// optimum, and every optimum is at least the physical bound.
+/// optimum, every optimum is at least the physical bound, and `clairvoyant` flies its optimum
+/// without the string model moving a site.
 #[test]
 fn no_study_run_beats_its_missions_optimum() {
     let out = tests::out_dir!("optimum_floor");
@@ -127,6 +128,12 @@ fn no_study_run_beats_its_missions_optimum() {
             "run {}: optimum {opt} under the bound {lb}",
             r["run"]
         );
+        // clairvoyant flies the optimum as it is: the string model never moves its sites.
+        if r["policy"] == "clairvoyant" {
+            for field in ["deferred", "backtracks", "abandoned"] {
+                assert_eq!(r[field], "0", "run {}: clairvoyant {field}", r["run"]);
+            }
+        }
         if r["status"] == "completed" {
             let t: f64 = r["mission_time"].parse().unwrap();
             assert!(

@@ -14,11 +14,9 @@
 mod cursor;
 mod learner;
 mod link;
-mod ticks;
-mod ugv_bound;
 
-pub use ticks::{FUEL_MARGIN, SNAP_M, TickModel};
-pub use ugv_bound::ugv_worst_time;
+pub use crate::ticks::{FUEL_MARGIN, SNAP_M, TickModel};
+pub use crate::ugv_bound::ugv_worst_time;
 
 use crate::geometry::Pose;
 use crate::params::{AbandonRule, MissionParams};

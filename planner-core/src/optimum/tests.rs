@@ -15,12 +15,14 @@ fn brute_force(p: &Programme) -> Option<u64> {
         let mut chain = vec![0];
         chain.extend((0..inner).filter(|b| mask & (1 << b) != 0).map(|b| b + 1));
         chain.push(n - 1);
-        let (mut ticks, mut heading) = (0, p.params.ugv.heading);
+        let (mut ticks, mut heading, mut held, mut slop) = (0, p.params.ugv.heading, false, 0.0);
         for (k, w) in chain.windows(2).enumerate() {
             let (a, b) = (&p.cands[w[0]], &p.cands[w[1]]);
-            let (ugv, h) = p.ugv_ticks(a, heading, b);
-            let segment = p.uav_ticks(a, b).max(ugv);
-            if segment > p.max_ticks {
+            let ugv = p.ugv_ticks(a, heading, held, b);
+            let segment = p.uav_ticks(a, b).max(ugv.ticks);
+            let takes_off =
+                p.uav_fits(a, b) && p.take_off.ugv_allows(a.point, heading, held, slop, b.point);
+            if segment > p.max_ticks || !takes_off {
                 continue 'sets;
             }
             let stop = if k + 2 == chain.len() {
@@ -29,7 +31,9 @@ fn brute_force(p: &Programme) -> Option<u64> {
                 p.refuel_ticks
             };
             ticks += segment + stop;
-            heading = h;
+            heading = ugv.heading;
+            slop = p.take_off.heading_slop(a.point, held, b.point);
+            held = p.uav_ticks(a, b) < ugv.on_site;
         }
         best = Some(best.map_or(ticks, |b| b.min(ticks)));
     }
