@@ -384,7 +384,8 @@ impl<'a> Programme<'a> {
         let lag = if held { r / ugv.speed } else { 0.0 };
         Arrival {
             ticks: ticks_covering(m.time - short + late, self.dt),
-            on_site: ticks_covering(m.time + late + lag, self.dt),
+            // The UGV hears of the site a tick after the take-off and acts on it the next.
+            on_site: ticks_covering(m.time + late + lag, self.dt) + 2,
             heading: m.final_heading,
         }
     }

@@ -10,7 +10,7 @@ use crate::geometry::Pose;
 use crate::params::MissionParams;
 use crate::ticks::TickModel;
 use crate::ugv_bound::ugv_worst_time;
-use nalgebra::Point2;
+use nalgebra::{Point2, Vector2};
 use std::f64::consts::FRAC_PI_2;
 
 /// The online planner's take-off check, for a UAV on a full tank.
@@ -47,9 +47,10 @@ impl<'a> TakeOff<'a> {
     }
 
     /// Whether the UGV, at `from` with heading `heading` (rad, uncertain by `slop` rad),
-    /// reaches a site at `to` by the planner's bound. It stands on `from`, or when `held`
-    /// anywhere within a rendezvous radius of it, where the landing UAV stopped it: the bound
-    /// then reads the report as that much older, so its disk covers every such position.
+    /// reaches a site at `to` by the planner's bound. It stands on `from`, or when `held` up
+    /// to a rendezvous radius short of it along its axis, where the landing UAV stopped it
+    /// (driving forward or in reverse): each of those positions is checked, at the ends and
+    /// halfway, and the slop turns both the heading and that axis.
     pub fn ugv_allows(
         &self,
         from: Point2<f64>,
@@ -60,14 +61,27 @@ impl<'a> TakeOff<'a> {
     ) -> bool {
         let r = self.params.rendezvous_radius;
         let ugv = &self.params.ugv;
-        let age = self.age_s + if held { r / ugv.speed } else { 0.0 };
+        let tilt = slop / ugv.turn_rate + if held { r * slop / ugv.speed } else { 0.0 };
         // At most a quarter turn and the whole drive: most segments are far within it.
-        let roomy = FRAC_PI_2 / ugv.turn_rate + (to - from).norm() / ugv.speed + age;
+        let roomy = FRAC_PI_2 / ugv.turn_rate
+            + ((to - from).norm() + r + ugv.speed * self.age_s) / ugv.speed
+            + tilt;
         if self.late + self.ticks.covering(roomy) <= self.budget {
             return true;
         }
-        let worst = ugv_worst_time(ugv, Pose::new(from, heading), age, to, r / 2.0);
-        self.late + self.ticks.covering(worst + slop / ugv.turn_rate) <= self.budget
+        let axis = Vector2::new(heading.cos(), heading.sin()) * r;
+        let around = [
+            from,
+            from - axis,
+            from + axis,
+            from - axis / 2.0,
+            from + axis / 2.0,
+        ];
+        let starts = if held { &around[..] } else { &around[..1] };
+        starts.iter().all(|&p| {
+            let worst = ugv_worst_time(ugv, Pose::new(p, heading), self.age_s, to, r / 2.0);
+            self.late + self.ticks.covering(worst + tilt) <= self.budget
+        })
     }
 
     /// rad the UGV's heading on arrival at `to` may differ from the one counted from `from`,
