@@ -7,11 +7,12 @@
 //! that the study does not vary (targets listed by hand, faults, comms, the UGV's heading)
 //! stays as written, and `--write-scenarios` writes files a user can read next to their own.
 
-use super::grid::{Cell, Fixed, Prior};
+use super::cell::{Cell, CostModel, Fixed, Prior};
+use super::scenario::cost_bounds;
 use planner_core::Policy;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
-use world_sim::{ProcessingModel, Scenario};
+use world_sim::Scenario;
 
 /// What the command line overrides in the base file (an axis not given keeps the file's value).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -67,7 +68,7 @@ impl FileBase {
             ratio: p.ugv.speed / p.uav.speed,
             // The file's own cost model has no scale: NaN in runs.csv, `null` in study.json.
             cost_scale: f64::NAN,
-            cost_model: super::grid::CostModel::File,
+            cost_model: CostModel::File,
         }
     }
 
@@ -86,7 +87,7 @@ impl FileBase {
         let g = self.given;
         let s = &self.scenario;
         let mut t = self.table.clone();
-        // Seeds are below 2^63 (grid::mission_seed), so they fit TOML's integers.
+        // Seeds are below 2^63 (`grid::mission_seed`), so they fit TOML's integers.
         t.insert("seed".into(), Value::Integer(seed as i64));
         if g.targets {
             let mut targets = Table::new();
@@ -161,27 +162,5 @@ fn set(t: &mut Table, table: &str, key: &str, v: Value) {
         .or_insert_with(|| Value::Table(Table::new()));
     if let Value::Table(inner) = entry {
         inner.insert(key.into(), v);
-    }
-}
-
-/// The cost model's mean and the largest cost the priors declare, fuel units (an exponential
-/// or log-normal model has no largest: its 99th percentile stands in).
-pub fn cost_bounds(model: &ProcessingModel) -> (f64, f64) {
-    match model {
-        ProcessingModel::Uniform { min, max } => ((min + max) / 2.0, *max),
-        ProcessingModel::Exponential { mean } => (*mean, mean * 100f64.ln()),
-        // The 99th percentile: exp(mu + 2.326 sigma), mu = ln(mean) - sigma^2 / 2.
-        ProcessingModel::Lognormal { mean, sigma } => (
-            *mean,
-            (mean.ln() - sigma * sigma / 2.0 + 2.326 * sigma).exp(),
-        ),
-        ProcessingModel::Bimodal { low, high, p_high } => (
-            low + (high - low) * p_high,
-            if *p_high > 0.0 { *high } else { *low },
-        ),
-        ProcessingModel::Fixed { values } => {
-            let mean = values.iter().sum::<f64>() / values.len().max(1) as f64;
-            (mean, values.iter().cloned().fold(0.0, f64::max))
-        }
     }
 }

@@ -7,6 +7,7 @@
 //! as one run.
 
 mod base;
+mod cell;
 mod checkpoint;
 pub(crate) mod diff;
 pub(crate) mod grid;
@@ -18,13 +19,14 @@ mod study;
 
 use base::FileBase;
 pub use base::Given;
+use cell::Cell;
 use checkpoint::Checkpoint;
 use grid::{
     CostModel, Fixed, Grid, Prior, RunSpec, Shard, default_baseline, mission_seed, parse_axis,
     parse_cost_models, parse_policies,
 };
 use record::Record;
-use scenario::mission_toml;
+use scenario::scenario_toml;
 use study::Study;
 
 use crate::cli::{Cli, Command, SweepArgs};
@@ -802,4 +804,19 @@ fn merge(args: &SweepArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     write_file(&args.out.join("runs.csv"), &runs_csv(&records))?;
     write_outputs(&grid, &study, &records, &args.out, out)?;
     Ok(EXIT_OK)
+}
+
+/// The scenario text of a mission of `grid` flown with `policy`: from the base file when the
+/// study has one, else the built-in square.
+pub fn mission_toml(
+    grid: &Grid,
+    cell: &Cell,
+    seed_index: u32,
+    seed: u64,
+    policy: planner_core::Policy,
+) -> String {
+    match &grid.base {
+        Some(base) => base.mission_toml(cell, &grid.fixed, seed, policy),
+        None => scenario_toml(cell, &grid.fixed, seed_index, seed, policy),
+    }
 }

@@ -9,7 +9,7 @@
 //! operator declares their mean (`expected_cost`) and their largest value
 //! (`reserve_per_target`) as public priors, unless the study declares none.
 
-use super::grid::{Cell, CostModel, Fixed, Grid, Prior};
+use super::cell::{Cell, CostModel, Fixed, Prior};
 use planner_core::Policy;
 use std::fmt::Write;
 use toml::{Table, Value};
@@ -29,21 +29,6 @@ pub const MIN_COST_SHARE: f64 = 1.0 / 6.0;
 pub const LOGNORMAL_SIGMA: f64 = 0.75;
 /// The bimodal model's chance of its high cost.
 pub const BIMODAL_P_HIGH: f64 = 0.5;
-
-/// The scenario text of a mission of `grid` flown with `policy`: from the base file when the
-/// study has one, else the built-in square.
-pub fn mission_toml(
-    grid: &Grid,
-    cell: &Cell,
-    seed_index: u32,
-    seed: u64,
-    policy: Policy,
-) -> String {
-    match &grid.base {
-        Some(base) => base.mission_toml(cell, &grid.fixed, seed, policy),
-        None => scenario_toml(cell, &grid.fixed, seed_index, seed, policy),
-    }
-}
 
 /// s, a study mission's time limit: three times the time to hover through every cost at its
 /// largest (`max_cost`, fuel units), fly the area's `side` (m) per target and refuel once per
@@ -131,7 +116,7 @@ pub fn processing_table(model: &ProcessingModel, on_abandon: &str) -> Table {
 pub fn declared_priors(model: &ProcessingModel, prior: Prior) -> Option<(f64, f64)> {
     match prior {
         Prior::Bias(bias) => {
-            let (mean, max) = super::base::cost_bounds(model);
+            let (mean, max) = cost_bounds(model);
             Some((bias * mean, bias * max))
         }
         Prior::File | Prior::None => None,
@@ -148,7 +133,7 @@ pub fn scenario_toml(
 ) -> String {
     let c = cell.capacity;
     let model = processing_model(cell);
-    let max_cost = super::base::cost_bounds(&model).1;
+    let max_cost = cost_bounds(&model).1;
     let a = fixed.area;
     let n = cell.targets as f64;
     let max_time = generous_max_time(UAV_SPEED, FUEL_PER_METRE, REFUEL_TIME, a, n, max_cost);
@@ -205,4 +190,26 @@ pub fn file_name(cell: &Cell, seed_index: u32) -> String {
         "t{}-c{}-r{}-s{}{model}-{}.toml",
         cell.targets, cell.capacity, cell.ratio, cell.cost_scale, seed_index
     )
+}
+
+/// The cost model's mean and the largest cost the priors declare, fuel units (an exponential
+/// or log-normal model has no largest: its 99th percentile stands in).
+pub fn cost_bounds(model: &ProcessingModel) -> (f64, f64) {
+    match model {
+        ProcessingModel::Uniform { min, max } => ((min + max) / 2.0, *max),
+        ProcessingModel::Exponential { mean } => (*mean, mean * 100f64.ln()),
+        // The 99th percentile: exp(mu + 2.326 sigma), mu = ln(mean) - sigma^2 / 2.
+        ProcessingModel::Lognormal { mean, sigma } => (
+            *mean,
+            (mean.ln() - sigma * sigma / 2.0 + 2.326 * sigma).exp(),
+        ),
+        ProcessingModel::Bimodal { low, high, p_high } => (
+            low + (high - low) * p_high,
+            if *p_high > 0.0 { *high } else { *low },
+        ),
+        ProcessingModel::Fixed { values } => {
+            let mean = values.iter().sum::<f64>() / values.len().max(1) as f64;
+            (mean, values.iter().cloned().fold(0.0, f64::max))
+        }
+    }
 }
