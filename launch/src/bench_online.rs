@@ -167,14 +167,14 @@ fn fly_timed(name: &str, s: &Scenario, seconds: f64) -> Result<(Vec<Decision>, u
 }
 
 /// Take-offs on the 100-target mission, each policy: the decision that starts a segment
-/// (Case 5 for every policy, and `tether`'s re-cut of the tour ahead, with the uniform model's
+/// (Case 5 for every policy, and `tether`'s re-cut of the tour ahead, with the cost model's
 /// true mean declared as its prior and without one).
 fn take_offs(
     hundred: &Scenario,
     seconds: f64,
     out: &mut dyn std::io::Write,
 ) -> Result<(), CliError> {
-    let mean_cost = 20.0;
+    let mean_cost = crate::sweep::cost_bounds(&hundred.processing).0;
     let runs: [(&str, Policy, Option<f64>); 3] = [
         ("paper", Policy::Paper, None),
         ("tether", Policy::Tether, Some(mean_cost)),

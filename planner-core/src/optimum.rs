@@ -21,6 +21,8 @@
 //! pi: the UGV drives either way); when the UGV never binds the fuel limit this loses nothing,
 //! and `tests` check the programme against brute force over every set of sites.
 
+mod take_off;
+
 use crate::geometry::Pose;
 use crate::params::MissionParams;
 use crate::path::TourPath;
@@ -29,6 +31,7 @@ use crate::tick_grid::ticks_covering;
 use crate::ugv_time::ugv_motion;
 use nalgebra::Point2;
 use std::f64::consts::PI;
+use take_off::TakeOff;
 use thiserror::Error;
 
 /// m, the default candidate spacing along each edge.
@@ -260,9 +263,6 @@ struct Floor {
     segment: u64,
 }
 
-mod take_off;
-use take_off::TakeOff;
-
 /// The programme on one direction of the tour.
 struct Programme<'a> {
     params: &'a MissionParams,
@@ -384,8 +384,7 @@ impl<'a> Programme<'a> {
         let lag = if held { r / ugv.speed } else { 0.0 };
         Arrival {
             ticks: ticks_covering(m.time - short + late, self.dt),
-            // The UGV hears of the site a tick after the take-off and acts on it the next.
-            on_site: ticks_covering(m.time + late + lag, self.dt) + 2,
+            on_site: ticks_covering(m.time + late + lag, self.dt) + take_off::ACT_TICKS,
             heading: m.final_heading,
         }
     }

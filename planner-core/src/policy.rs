@@ -97,7 +97,7 @@ pub fn phase1_plan_on(
     tour: Option<&[usize]>,
 ) -> Result<Plan, PlanError> {
     let budget = phase1_budget(params, oracle.map(|o| o.costs))?;
-    let cut = match tour.filter(|t| visits_every_target(t, params.targets.len())) {
+    let cut = match tour.filter(|t| crate::tsp::is_permutation(t, params.targets.len())) {
         Some(t) => segment_tour_budgeted(params, t, &budget)?,
         None => plan_mission_budgeted(params, options, &budget)?,
     };
@@ -116,15 +116,6 @@ pub fn phase1_plan_on(
     Ok(best
         .and_then(|x| optimum::plan_of(params, &x))
         .unwrap_or(cut))
-}
-
-/// Whether `tour` is a permutation of the `n` targets.
-fn visits_every_target(tour: &[usize], n: usize) -> bool {
-    let mut seen = vec![false; n];
-    tour.len() == n
-        && tour
-            .iter()
-            .all(|&t| t < n && !std::mem::replace(&mut seen[t], true))
 }
 
 /// Caps every budget at [`MAX_BUDGET_SHARE`] of the usable tank (negative or NaN read as 0).

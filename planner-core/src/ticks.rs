@@ -51,6 +51,13 @@ impl TickModel {
         ((fuel - self.reserve - self.margin) / self.burn).floor() as i64
     }
 
+    /// Airborne ticks `fuel` allows after the tick about to be flown: the planner decides one
+    /// tick ahead, so what it commits to must still fit once that tick has burnt.
+    #[inline]
+    pub fn reach(&self, fuel: f64) -> i64 {
+        self.airborne(fuel - self.burn)
+    }
+
     /// Airborne ticks that burn at least `fuel` units (0 for none or a bad figure), rounded
     /// as every duration is (`ticks_covering`): processing `fuel` takes that long.
     #[inline]

@@ -12,7 +12,7 @@
 //! site needs nothing.
 
 use crate::geometry::Pose;
-use crate::params::UgvParams;
+use crate::params::{MissionParams, UgvParams};
 use crate::ugv_time::ugv_motion;
 use nalgebra::Point2;
 use std::f64::consts::FRAC_PI_2;
@@ -34,6 +34,19 @@ pub fn ugv_worst_time(
     let base = ugv_motion(ugv, reported, site).rotation.abs();
     let rot = (base + ugv.turn_rate * age.max(0.0) + bearing_slop).min(FRAC_PI_2);
     rot / ugv.turn_rate + (d + r) / ugv.speed
+}
+
+/// s the UGV needs at worst to reach a refuel site `site` as the planner counts it: within half
+/// the rendezvous radius it is there already. One rule for the online planner and for the
+/// optimum's take-off check, which must refuse exactly what the planner would.
+pub fn ugv_worst_time_to_site(
+    params: &MissionParams,
+    reported: Pose,
+    age: f64,
+    site: Point2<f64>,
+) -> f64 {
+    let near = params.rendezvous_radius / 2.0;
+    ugv_worst_time(&params.ugv, reported, age, site, near)
 }
 
 #[cfg(test)]

@@ -26,6 +26,7 @@ use grid::{
     parse_cost_models, parse_policies,
 };
 use record::Record;
+pub(crate) use scenario::cost_bounds;
 use scenario::scenario_toml;
 use study::Study;
 

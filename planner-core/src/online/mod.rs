@@ -17,6 +17,7 @@ mod link;
 
 pub use crate::ticks::{FUEL_MARGIN, SNAP_M, TickModel};
 pub use crate::ugv_bound::ugv_worst_time;
+use crate::ugv_bound::ugv_worst_time_to_site;
 
 use crate::geometry::Pose;
 use crate::params::{AbandonRule, MissionParams};
@@ -354,9 +355,8 @@ impl OnlinePlanner {
     fn ugv_ticks(&self, site: Point2<f64>, act_tick: u64) -> i64 {
         let ugv = self.link.ugv();
         let age = act_tick.saturating_sub(ugv.tick) as f64 * self.ticks.dt;
-        let near = self.params.rendezvous_radius / 2.0;
         self.ticks
-            .covering(ugv_worst_time(&self.params.ugv, ugv.pose, age, site, near))
+            .covering(ugv_worst_time_to_site(&self.params, ugv.pose, age, site))
     }
 
     /// Fly to the segment's next target or its site, land on the site, or process.
@@ -397,7 +397,7 @@ impl OnlinePlanner {
         new_site: &mut Option<SiteMessage>,
     ) -> UavAction {
         let target = self.cursor.remaining[0];
-        let budget = self.ticks.airborne(view.fuel - self.ticks.burn);
+        let budget = self.ticks.reach(view.fuel);
         let current = self.cursor.path_ticks_to(view.position, self.cursor.site);
         if current <= budget || !self.policy.replans() {
             self.learner.processing(target);
@@ -523,7 +523,7 @@ impl OnlinePlanner {
         self.dedicated = retry && (self.cursor.target_pos(0) - x).norm() <= AT_POINT_M;
         // Case 5: move the site back along the path until both the UAV and the UGV reach it.
         self.cursor.hold(in_segment);
-        let budget = self.ticks.airborne(view.fuel - self.ticks.burn);
+        let budget = self.ticks.reach(view.fuel);
         let first_flight = if self.dedicated { 0 } else { 1 };
         let fits = |a: usize, site: Point2<f64>| {
             let mut k = self.cursor.path_ticks_through(a, x, site);
@@ -576,7 +576,7 @@ impl OnlinePlanner {
         new_site: &mut Option<SiteMessage>,
     ) {
         let x = view.position;
-        let budget = self.ticks.airborne(view.fuel - self.ticks.burn);
+        let budget = self.ticks.reach(view.fuel);
         let work = self
             .ticks
             .covering_fuel(self.learner.mean() * self.params.planner.tether_extend());

@@ -9,9 +9,13 @@
 use crate::geometry::Pose;
 use crate::params::MissionParams;
 use crate::ticks::TickModel;
-use crate::ugv_bound::ugv_worst_time;
+use crate::ugv_bound::ugv_worst_time_to_site;
 use nalgebra::{Point2, Vector2};
 use std::f64::consts::FRAC_PI_2;
+
+/// Ticks from a take-off until the UGV acts on the site published with it: the planner decides
+/// a tick ahead, and the UGV hears of the site on the next tick.
+pub(super) const ACT_TICKS: u64 = 2;
 
 /// The online planner's take-off check, for a UAV on a full tank.
 #[derive(Debug, Clone, Copy)]
@@ -34,9 +38,9 @@ impl<'a> TakeOff<'a> {
         Self {
             params,
             ticks,
-            budget: ticks.airborne(params.uav.fuel_capacity - ticks.burn),
+            budget: ticks.reach(params.uav.fuel_capacity),
             late,
-            age_s: (2 + 2 * late) as f64 * dt,
+            age_s: (ACT_TICKS as i64 + 2 * late) as f64 * dt,
         }
     }
 
@@ -79,7 +83,8 @@ impl<'a> TakeOff<'a> {
         ];
         let starts = if held { &around[..] } else { &around[..1] };
         starts.iter().all(|&p| {
-            let worst = ugv_worst_time(ugv, Pose::new(p, heading), self.age_s, to, r / 2.0);
+            let at = Pose::new(p, heading);
+            let worst = ugv_worst_time_to_site(self.params, at, self.age_s, to);
             self.late + self.ticks.covering(worst + tilt) <= self.budget
         })
     }

@@ -207,6 +207,15 @@ fn strip_order<M: Metric>(metric: &M) -> Vec<u32> {
     order
 }
 
+/// Whether `order` visits each of `0..n` exactly once.
+pub(crate) fn is_permutation(order: &[usize], n: usize) -> bool {
+    let mut seen = vec![false; n];
+    order.len() == n
+        && order
+            .iter()
+            .all(|&c| c < n && !std::mem::replace(&mut seen[c], true))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -219,14 +228,6 @@ mod tests {
                 Point2::new(a.cos() * 10.0, a.sin() * 10.0)
             })
             .collect()
-    }
-
-    fn is_permutation(order: &[usize], n: usize) -> bool {
-        let mut seen = vec![false; n];
-        order.len() == n
-            && order
-                .iter()
-                .all(|&c| c < n && !std::mem::replace(&mut seen[c], true))
     }
 
     #[test]
