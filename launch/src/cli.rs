@@ -263,9 +263,17 @@ pub struct SweepArgs {
     #[arg(long, value_name = "X", conflicts_with = "merge")]
     pub tether_margin: Option<f64>,
     /// `tether`'s budget multiple for moving the site on, for every mission
-    /// (planner.tether_extend; 0: never) [default: the file's, else 0].
+    /// (planner.tether_extend; 0: never) [default: the file's, else 2].
     #[arg(long, value_name = "X", conflicts_with = "merge")]
     pub tether_extend: Option<f64>,
+    /// `tether`'s budget multiple for moving the site back early, for every mission
+    /// (planner.tether_shorten; 0: never) [default: the file's, else 1.3].
+    #[arg(long, value_name = "X", conflicts_with = "merge")]
+    pub tether_shorten: Option<f64>,
+    /// s: `tether`'s patience for the UGV when it moves the site on, for every mission
+    /// (planner.tether_patience) [default: the file's, else the refuel time, 10].
+    #[arg(long, value_name = "S", conflicts_with = "merge")]
+    pub tether_patience: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,

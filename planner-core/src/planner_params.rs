@@ -84,13 +84,19 @@ impl FromStr for Policy {
 /// time against `paper`.
 pub const TETHER_MARGIN: f64 = 1.3;
 
-/// `tether` can move the site on along the tour when a target finishes under budget, as far as
+/// `tether` moves the site on along the tour when a target finishes under budget, as far as
 /// both vehicles reach with `planner.tether_extend` times the cost estimate budgeted for each
-/// target ahead. Off by default (0): on two tuning grids it shortens missions on average (2 at
-/// its best, docs/policies.md), but it lengthens the paper mission with its prior from 211.2 s
-/// to 239.6 s and the worst missions of a lognormal grid, each by an abandoned target after a
-/// move.
-pub const TETHER_EXTEND: f64 = 0.0;
+/// target ahead, and no further than the UGV gets to within a refuel's time of the UAV's
+/// budgeted arrival. Chosen on
+/// the tuning grids of docs/policies.md (seeds 200..209, lognormal; uniform and bimodal), with
+/// [`TETHER_SHORTEN`]; 0 never moves it on.
+pub const TETHER_EXTEND: f64 = 2.0;
+
+/// After a target finishes, `tether` moves the site back at once when the segment's targets left,
+/// each budgeted at `planner.tether_shorten` times the cost estimate, no longer fit before it
+/// (rather than waiting for processing to use up the slack, when the UGV may no longer follow).
+/// Chosen with [`TETHER_EXTEND`] on the same tuning grids; 0 never moves it back early.
+pub const TETHER_SHORTEN: f64 = 1.3;
 
 /// The planner's configuration: public, declared by the operator in the scenario's `[planner]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
@@ -104,9 +110,15 @@ pub struct PlannerParams {
     /// (default [`TETHER_MARGIN`]).
     pub tether_margin: Option<f64>,
     /// `tether`: the multiple of its cost estimate budgeted per target ahead when a target
-    /// finishes under budget and the site moves on (default [`TETHER_EXTEND`]:
-    /// 0, the site never moves on).
+    /// finishes under budget and the site moves on (default [`TETHER_EXTEND`]; 0: never).
     pub tether_extend: Option<f64>,
+    /// `tether`: the multiple of its cost estimate budgeted per target left in the segment when
+    /// a target finishes, below which the site moves back at once (default
+    /// [`TETHER_SHORTEN`]; 0: never).
+    pub tether_shorten: Option<f64>,
+    /// s: how much later than the UAV's budgeted arrival the UGV may reach a site `tether`
+    /// moves on (default: the UAV's refuel time, see [`PlannerParams::tether_patience`]).
+    pub tether_patience: Option<f64>,
 }
 
 #[derive(Debug, Error, PartialEq)]
@@ -135,6 +147,18 @@ impl PlannerParams {
     /// `tether`'s budget multiple for moving the site on, declared or the default.
     pub fn tether_extend(&self) -> f64 {
         self.tether_extend.unwrap_or(TETHER_EXTEND)
+    }
+
+    /// `tether`'s budget multiple for moving the site back early, declared or the default.
+    pub fn tether_shorten(&self) -> f64 {
+        self.tether_shorten.unwrap_or(TETHER_SHORTEN)
+    }
+
+    /// s the UGV may reach a site moved on after the UAV's budgeted arrival, declared or the
+    /// default `refuel_time` (s): hovering longer for it costs more than the landing the move
+    /// may save.
+    pub fn tether_patience(&self, refuel_time: f64) -> f64 {
+        self.tether_patience.unwrap_or(refuel_time)
     }
 
     /// The reserve `reserve` budgets per target: declared, else twice the expected cost.

@@ -10,7 +10,7 @@ use crate::optimum::{self, Optimum, OptimumOptions};
 use crate::params::MissionParams;
 use crate::plan::Plan;
 pub use crate::planner_params::{
-    PlannerParams, Policy, PolicyError, TETHER_EXTEND, TETHER_MARGIN, UnknownPolicy,
+    PlannerParams, Policy, PolicyError, TETHER_EXTEND, TETHER_MARGIN, TETHER_SHORTEN, UnknownPolicy,
 };
 use crate::segment::{PlanError, SegmentOptions, plan_mission_budgeted, segment_tour_budgeted};
 

@@ -78,6 +78,9 @@ pub struct UgvSpecLog {
     pub heading: f64,
 }
 
+// `mission_start` is one line per log, so its size costs nothing where it matters (the
+// per-tick lines are small); boxing its fields would only complicate every reader.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Event {
@@ -118,6 +121,12 @@ pub enum Event {
         /// `tether`'s budget multiple for moving the site on, if declared.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         tether_extend: Option<f64>,
+        /// `tether`'s budget multiple for moving the site back early, if declared.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tether_shorten: Option<f64>,
+        /// s: `tether`'s patience for the UGV when the site moves on, if declared.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tether_patience: Option<f64>,
         /// The UGV is a robot outside tether (`--ugv external`): its poses are its odometry.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         external_ugv: bool,

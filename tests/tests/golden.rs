@@ -28,7 +28,7 @@ const GOLDENS: [(&str, &[&str], &str); 3] = [
             "--expected-cost",
             "7",
         ],
-        "c2e8a7173a4bf8f409edf6ee760be95aeffd09c8a0ef6b9c7fb9258f616ce0bc",
+        "bbcee8b7ccda4fc938200ac3a4b1bbe33a2ab95404e2cd92c4ef4b3cc09ea719",
     ),
 ];
 

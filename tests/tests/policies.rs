@@ -184,12 +184,32 @@ fn bad_policy_input_is_a_usage_error() {
         "{}",
         stderr(&o)
     );
+    for flag in ["--tether-shorten=-1", "--tether-patience=NaN"] {
+        let o = tether!(&["sim", "scenarios/paper.toml", flag]);
+        assert_eq!(o.status.code(), Some(2), "{flag}");
+        let name = flag.split('=').next().unwrap();
+        assert!(stderr(&o).contains(name), "{}", stderr(&o));
+    }
+    for field in ["tether_shorten", "tether_patience"] {
+        let bad = write(
+            &format!("bad-{field}.toml"),
+            &format!("{base}\n[planner]\n{field} = -2.0\n"),
+        );
+        let o = tether!(&["sim", bad.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{field}");
+        assert!(
+            stderr(&o).contains(&format!("planner.{field}")),
+            "{}",
+            stderr(&o)
+        );
+    }
 }
 
-/// `tether` moving its site on: the log says so with reason `extend`, records the setting in
-/// `mission_start`, and passes the checker; off (the default), the log is the one without it.
+/// `tether` moving its site on and back after a target finished: by default the log shows
+/// both (reason `extend`, and a `backtrack` at the tick a target finished), each can be turned
+/// off, the settings given are recorded in `mission_start`, and every log passes the checker.
 #[test]
-fn tether_moves_its_site_on_when_asked_and_its_log_checks() {
+fn tether_moves_its_site_on_and_back_by_default_and_its_logs_check() {
     let dir = out_dir!("policies");
     let fly = |name: &str, extra: &[&str]| {
         let log = dir.join(name);
@@ -206,28 +226,55 @@ fn tether_moves_its_site_on_when_asked_and_its_log_checks() {
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
         let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
         assert_eq!(c.status.code(), Some(0), "{}{}", stdout(&c), stderr(&c));
-        (summary(&o), std::fs::read_to_string(&log).unwrap())
+        let text = std::fs::read_to_string(&log).unwrap();
+        (summary(&o)["mission_time"].as_f64().unwrap(), text)
     };
-    let (on, log) = fly("tether-extend.jsonl", &["--tether-extend", "2"]);
-    assert!(
-        log.lines().any(|l| l.contains(r#""reason":"extend""#)),
-        "no extend in {on}"
-    );
+    // Backtracks at a tick where a target finished: the site moved back early.
+    let early_backtracks = |log: &str| {
+        let lines: Vec<Value> = log
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        let done: Vec<f64> = lines
+            .iter()
+            .filter(|e| e["kind"] == "processing_done")
+            .map(|e| e["t"].as_f64().unwrap())
+            .collect();
+        lines
+            .iter()
+            .filter(|e| e["kind"] == "site_update" && e["reason"] == "backtrack")
+            .filter(|e| done.contains(&e["t"].as_f64().unwrap()))
+            .count()
+    };
+    let (both, log) = fly("tether-default.jsonl", &[]);
+    assert!(log.contains(r#""reason":"extend""#), "no extend");
+    assert!(early_backtracks(&log) >= 1, "no early backtrack");
+    let first = log.lines().next().unwrap();
+    assert!(!first.contains("tether_extend") && !first.contains("tether_shorten"));
+    let (no_extend, log) = fly("tether-extend-0.jsonl", &["--tether-extend", "0"]);
+    assert!(!log.contains(r#""reason":"extend""#));
     assert!(
         log.lines()
             .next()
             .unwrap()
-            .contains(r#""tether_extend":2.0"#)
+            .contains(r#""tether_extend":0.0"#)
     );
-    let (off, plain) = fly("tether-plain.jsonl", &[]);
-    assert!(!plain.contains(r#""reason":"extend""#));
-    assert!(!plain.lines().next().unwrap().contains("tether_extend"));
-    let (zero, _) = fly("tether-extend-0.jsonl", &["--tether-extend", "0"]);
-    assert_eq!(zero["mission_time"], off["mission_time"]);
-    // Without a prior, moving on shortens the paper mission (docs/policies.md).
+    let (_, log) = fly("tether-shorten-0.jsonl", &["--tether-shorten", "0"]);
+    assert_eq!(early_backtracks(&log), 0);
     assert!(
-        on["mission_time"].as_f64() < off["mission_time"].as_f64(),
-        "{on} {off}"
+        log.lines()
+            .next()
+            .unwrap()
+            .contains(r#""tether_shorten":0.0"#)
+    );
+    let (neither, _) = fly(
+        "tether-neither.jsonl",
+        &["--tether-extend", "0", "--tether-shorten", "0"],
+    );
+    // Without a prior, each move shortens the paper mission (docs/policies.md).
+    assert!(
+        both < no_extend && no_extend < neither,
+        "{both} {no_extend} {neither}"
     );
 }
 
@@ -334,7 +381,7 @@ fn run_flies_a_policy_as_sim_does_and_draws_it() {
     assert!(std::fs::read(&run_log).unwrap() == std::fs::read(&sim_log).unwrap());
     let s = std::fs::read_to_string(&svg).unwrap();
     assert!(
-        s.contains("paper — policy tether — completed at t = 211.2 s"),
+        s.contains("paper — policy tether — completed at t = 238.1 s"),
         "{}",
         &s[..600]
     );

@@ -27,9 +27,18 @@ pub struct PolicyArgs {
     pub tether_margin: Option<f64>,
     /// `tether`: move the site on after a target finished under budget, budgeting this multiple
     /// of its cost estimate per target ahead; 0 never moves it on (overrides
-    /// planner.tether_extend; default 0).
+    /// planner.tether_extend; default 2).
     #[arg(long, value_name = "X")]
     pub tether_extend: Option<f64>,
+    /// `tether`: move the site back as soon as a target finishes when the segment's targets
+    /// left, budgeted at this multiple of its cost estimate each, no longer fit; 0 never does
+    /// (overrides planner.tether_shorten; default 1.3).
+    #[arg(long, value_name = "X")]
+    pub tether_shorten: Option<f64>,
+    /// s: `tether` moves the site on only as far as the UGV gets within this long after the
+    /// UAV's budgeted arrival (overrides planner.tether_patience; default: uav.refuel_time).
+    #[arg(long, value_name = "S")]
+    pub tether_patience: Option<f64>,
 }
 
 impl PolicyArgs {
@@ -50,6 +59,18 @@ impl PolicyArgs {
                 "multiple",
                 self.tether_extend,
                 &mut p.tether_extend,
+            ),
+            (
+                "--tether-shorten",
+                "multiple",
+                self.tether_shorten,
+                &mut p.tether_shorten,
+            ),
+            (
+                "--tether-patience",
+                "number of seconds",
+                self.tether_patience,
+                &mut p.tether_patience,
             ),
             (
                 "--expected-cost",
@@ -94,6 +115,12 @@ impl PolicyArgs {
         }
         if let Some(x) = self.tether_extend {
             out.extend(["--tether-extend".to_string(), x.to_string()]);
+        }
+        if let Some(x) = self.tether_shorten {
+            out.extend(["--tether-shorten".to_string(), x.to_string()]);
+        }
+        if let Some(x) = self.tether_patience {
+            out.extend(["--tether-patience".to_string(), x.to_string()]);
         }
         out
     }

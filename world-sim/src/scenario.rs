@@ -137,6 +137,8 @@ struct RawPlanner {
     reserve_per_target: Option<Spanned<f64>>,
     tether_margin: Option<Spanned<f64>>,
     tether_extend: Option<Spanned<f64>>,
+    tether_shorten: Option<Spanned<f64>>,
+    tether_patience: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -525,6 +527,12 @@ fn read_planner(cx: &Ctx<'_>, raw: Option<&RawPlanner>) -> Result<PlannerParams,
     }
     if let Some(v) = &raw.tether_extend {
         p.tether_extend = Some(cx.non_negative("planner.tether_extend", v)?);
+    }
+    if let Some(v) = &raw.tether_shorten {
+        p.tether_shorten = Some(cx.non_negative("planner.tether_shorten", v)?);
+    }
+    if let Some(v) = &raw.tether_patience {
+        p.tether_patience = Some(cx.non_negative("planner.tether_patience", v)?);
     }
     Ok(p)
 }

@@ -269,6 +269,8 @@ impl World {
                 reserve_per_target: p.planner.reserve_per_target,
                 tether_margin: p.planner.tether_margin,
                 tether_extend: p.planner.tether_extend,
+                tether_shorten: p.planner.tether_shorten,
+                tether_patience: p.planner.tether_patience,
                 external_ugv: self.external_ugv,
             },
         );

@@ -104,8 +104,9 @@ pub struct Fixed {
     pub prior: Prior,
     /// The base file's `seed`, mixed into every mission's seed (`None` for the built-in square).
     pub base_seed: Option<u64>,
-    /// `planner.tether_margin` and `planner.tether_extend` for every mission (`--tether-margin`,
-    /// `--tether-extend`; `None`: the file's, or the default). Not in the seed: an ablation
+    /// `planner.tether_margin`, `tether_extend`, `tether_shorten` and `tether_patience` for
+    /// every mission (`--tether-margin`, `--tether-extend`, ...; `None`: the file's, or the
+    /// default). Not in the seed: an ablation
     /// flies the same missions.
     pub tether: TetherKnobs,
 }
@@ -115,6 +116,9 @@ pub struct Fixed {
 pub struct TetherKnobs {
     pub margin: Option<f64>,
     pub extend: Option<f64>,
+    pub shorten: Option<f64>,
+    /// s
+    pub patience: Option<f64>,
 }
 
 impl TetherKnobs {
@@ -123,6 +127,8 @@ impl TetherKnobs {
         [
             ("tether_margin", "--tether-margin", self.margin),
             ("tether_extend", "--tether-extend", self.extend),
+            ("tether_shorten", "--tether-shorten", self.shorten),
+            ("tether_patience", "--tether-patience", self.patience),
         ]
         .into_iter()
         .filter_map(|(field, flag, v)| v.map(|v| (field, flag, v)))

@@ -261,6 +261,8 @@ pub fn grid_with_priors(
         tether: grid::TetherKnobs {
             margin: args.tether_margin,
             extend: args.tether_extend,
+            shorten: args.tether_shorten,
+            patience: args.tether_patience,
         },
     };
     check_fixed(&fixed)?;
@@ -289,7 +291,7 @@ pub fn grid_with_priors(
 fn check_fixed(f: &Fixed) -> Result<(), String> {
     for (_, flag, v) in f.tether.given() {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(format!("{flag} must be a non-negative multiple, got {v}"));
+            return Err(format!("{flag} must be a non-negative number, got {v}"));
         }
     }
     if let Prior::Bias(b) = f.prior
@@ -548,7 +550,7 @@ pub fn canonical_command(g: &Grid) -> String {
     s
 }
 
-/// ` --tether-margin X --tether-extend Y`, those given only.
+/// ` --tether-margin X --tether-extend Y ...`, those given only.
 fn tether_flags(g: &Grid) -> String {
     g.fixed
         .tether

@@ -66,6 +66,12 @@ pub struct GridAxes {
     /// `--tether-extend`; absent when not given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tether_extend: Option<f64>,
+    /// `--tether-shorten`; absent when not given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tether_shorten: Option<f64>,
+    /// `--tether-patience` (s); absent when not given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tether_patience: Option<f64>,
 }
 
 impl Study {
@@ -97,6 +103,8 @@ impl Study {
                 seed_offset: (g.seed_offset != 0).then_some(g.seed_offset),
                 tether_margin: g.fixed.tether.margin,
                 tether_extend: g.fixed.tether.extend,
+                tether_shorten: g.fixed.tether.shorten,
+                tether_patience: g.fixed.tether.patience,
             },
             seeds: g.seeds,
             shard: (shard != Shard::WHOLE).then(|| format!("{}/{}", shard.k, shard.n)),

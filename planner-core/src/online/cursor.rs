@@ -240,14 +240,15 @@ impl SegmentCursor {
     /// the depot), one tick of flight at a time, and returns the furthest point beyond the site
     /// that the UAV at `x` reaches within `max_ticks`, counting `work` ticks for every target
     /// before the point that it has not processed (the segment's and those it would take on),
-    /// and that `fits`; with how many targets lie before it. `None` when nothing beyond the
+    /// and that `fits` (given the point and those budgeted ticks to it: flight plus work); with
+    /// how many targets lie before it. `None` when nothing beyond the
     /// site qualifies. Stops at the first leg the UAV cannot start.
     pub fn furthest_ahead(
         &self,
         x: Point2<f64>,
         max_ticks: i64,
         work: i64,
-        fits: &dyn Fn(Point2<f64>) -> bool,
+        fits: &dyn Fn(Point2<f64>, i64) -> bool,
     ) -> Option<(usize, Point2<f64>)> {
         let m = self.remaining.len();
         let a0 = self.in_segment;
@@ -281,7 +282,7 @@ impl SegmentCursor {
                     break;
                 }
                 let p = self.tick_point(from, to, len, j);
-                if fits(p) {
+                if fits(p, flown + l as i64 * work + j) {
                     best = Some((l, p));
                     break;
                 }
@@ -422,7 +423,7 @@ mod tests {
         x: Point2<f64>,
         max_ticks: i64,
         work: i64,
-        fits: &dyn Fn(Point2<f64>) -> bool,
+        fits: &dyn Fn(Point2<f64>, i64) -> bool,
     ) -> Option<(usize, Point2<f64>)> {
         let m = c.remaining.len();
         let mut way = vec![x];
@@ -442,7 +443,8 @@ mod tests {
                     .windows(2)
                     .map(|w| c.ticks.flight((w[1] - w[0]).norm()))
                     .sum();
-                if ahead && flown + l as i64 * work <= max_ticks && fits(p) {
+                let used = flown + l as i64 * work;
+                if ahead && used <= max_ticks && fits(p, used) {
                     best = Some((l, p));
                 }
             }
@@ -468,7 +470,7 @@ mod tests {
             let from = if a == 0 { x } else { c.target_pos(a - 1) };
             let to = if a < c.remaining.len() { c.target_pos(a) } else { c.depot };
             c.site = from + (to - from) / 3.0;
-            let fits = |p: Point2<f64>| ((p.x * 5.0 + p.y * 11.0) as usize).is_multiple_of(ugv_every);
+            let fits = |p: Point2<f64>, used: i64| used % 3 != 1 && ((p.x * 5.0 + p.y * 11.0) as usize).is_multiple_of(ugv_every);
             prop_assert_eq!(
                 c.furthest_ahead(x, max_ticks, work, &fits),
                 ahead_all(&c, x, max_ticks, work, &fits)

@@ -284,7 +284,10 @@ impl OnlinePlanner {
             self.processing = None;
             self.cursor.pop_front();
             self.dedicated = false;
-            if self.policy == Policy::Tether && self.params.planner.tether_extend() > 0.0 {
+            if self.policy == Policy::Tether
+                && !self.shorten_site(view, events, &mut new_site)
+                && self.params.planner.tether_extend() > 0.0
+            {
                 self.extend_site(view, events, &mut new_site);
             }
         }
@@ -567,8 +570,8 @@ impl OnlinePlanner {
     /// `tether`, after a target finished in flight: moves the site on along the tour to the
     /// furthest point (one tick of flight apart) that the UAV reaches with every target before
     /// it budgeted at the current estimate, and that the UGV reaches by the same bound as Case
-    /// 5, if that lies beyond the current site: fuel the finished targets did not use is flown
-    /// on rather than landed with (docs/policies.md).
+    /// 5 within `planner.tether_patience` of that budgeted arrival, if that lies beyond the current site: fuel
+    /// the finished targets did not use is flown on rather than landed with (docs/policies.md).
     fn extend_site(
         &mut self,
         view: &UavView,
@@ -580,12 +583,54 @@ impl OnlinePlanner {
         let work = self
             .ticks
             .covering_fuel(self.learner.mean() * self.params.planner.tether_extend());
-        let fits = |p: Point2<f64>| self.ugv_arrival(p) <= budget;
+        let planner = &self.params.planner;
+        let patience = (self.ticks).covering(planner.tether_patience(self.params.uav.refuel_time));
+        let fits = |p: Point2<f64>, uav: i64| {
+            let ugv = self.ugv_arrival(p);
+            ugv <= budget && ugv <= uav.saturating_add(patience)
+        };
         let Some((a, p)) = self.cursor.furthest_ahead(x, budget, work, &fits) else {
             return;
         };
         self.cursor.hold(a);
         *new_site = Some(self.move_site(p, SiteReason::Extend, events));
+    }
+
+    /// `tether`, after a target finished in flight: when the segment's targets left, each
+    /// budgeted at `planner.tether_shorten` times the estimate, no longer fit before the site,
+    /// moves the site back now (a backtrack, the targets beyond deferred) to the furthest point
+    /// where they do and both vehicles reach. Done early, while the UGV can still follow, this
+    /// replaces a backtrack in the middle of processing that the UGV could not follow (Case 4,
+    /// whose abandonment under `restart` loses all the attempt burnt). Returns whether it moved.
+    fn shorten_site(
+        &mut self,
+        view: &UavView,
+        events: &mut Vec<PlannerEvent>,
+        new_site: &mut Option<SiteMessage>,
+    ) -> bool {
+        let factor = self.params.planner.tether_shorten();
+        let a0 = self.cursor.in_segment();
+        if factor <= 0.0 || a0 == 0 {
+            return false;
+        }
+        let x = view.position;
+        let budget = self.ticks.reach(view.fuel);
+        let work = self.ticks.covering_fuel(self.learner.mean() * factor);
+        let site = self.cursor.site;
+        if self.cursor.path_ticks_to(x, site) + a0 as i64 * work <= budget {
+            return false;
+        }
+        let fits = |l: usize, p: Point2<f64>| {
+            self.cursor.path_ticks_through(l, x, p) + l as i64 * work <= budget
+                && self.ugv_arrival(p) <= budget
+        };
+        let Some((a, p)) = self.cursor.furthest_feasible(x, site, budget, &fits) else {
+            return false;
+        };
+        self.defer(a..a0, events);
+        self.cursor.hold(a);
+        *new_site = Some(self.move_site(p, SiteReason::Backtrack, events));
+        true
     }
 
     /// `tether`: cuts the remaining tour afresh from `x` (where the UAV sits on the UGV), with
