@@ -241,8 +241,8 @@ impl SegmentCursor {
     /// that the UAV at `x` reaches within `max_ticks`, counting `work` ticks for every target
     /// before the point that it has not processed (the segment's and those it would take on),
     /// and that `fits` (given the point and those budgeted ticks to it: flight plus work); with
-    /// how many targets lie before it. `None` when nothing beyond the
-    /// site qualifies. Stops at the first leg the UAV cannot start.
+    /// how many targets lie before it. `None` when nothing beyond the site qualifies. Stops at
+    /// the first leg the UAV cannot start.
     pub fn furthest_ahead(
         &self,
         x: Point2<f64>,

@@ -570,8 +570,9 @@ impl OnlinePlanner {
     /// `tether`, after a target finished in flight: moves the site on along the tour to the
     /// furthest point (one tick of flight apart) that the UAV reaches with every target before
     /// it budgeted at the current estimate, and that the UGV reaches by the same bound as Case
-    /// 5 within `planner.tether_patience` of that budgeted arrival, if that lies beyond the current site: fuel
-    /// the finished targets did not use is flown on rather than landed with (docs/policies.md).
+    /// 5 and within `planner.tether_patience` of that budgeted arrival, if that lies beyond the
+    /// current site: fuel the finished targets did not use is flown on rather than landed with
+    /// (docs/policies.md).
     fn extend_site(
         &mut self,
         view: &UavView,
@@ -584,7 +585,9 @@ impl OnlinePlanner {
             .ticks
             .covering_fuel(self.learner.mean() * self.params.planner.tether_extend());
         let planner = &self.params.planner;
-        let patience = (self.ticks).covering(planner.tether_patience(self.params.uav.refuel_time));
+        let patience = self
+            .ticks
+            .covering(planner.tether_patience(self.params.uav.refuel_time));
         let fits = |p: Point2<f64>, uav: i64| {
             let ugv = self.ugv_arrival(p);
             ugv <= budget && ugv <= uav.saturating_add(patience)
