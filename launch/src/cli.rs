@@ -271,7 +271,7 @@ pub struct SweepArgs {
     #[arg(long, value_name = "X", conflicts_with = "merge")]
     pub tether_shorten: Option<f64>,
     /// s: `tether`'s patience for the UGV when it moves the site on, for every mission
-    /// (planner.tether_patience) [default: the file's, else the refuel time, 10].
+    /// (planner.tether_patience) [default: the file's, else a quarter of the refuel time, 2.5].
     #[arg(long, value_name = "S", conflicts_with = "merge")]
     pub tether_patience: Option<f64>,
     /// Output folder.

@@ -20,6 +20,7 @@ mod planner_params;
 pub mod policy;
 mod rng;
 mod segment;
+mod take_off;
 mod tick_grid;
 mod ticks;
 pub mod tsp;
@@ -38,8 +39,8 @@ pub use plan::{Plan, Segment};
 pub use policy::{PlannerParams, Policy};
 pub use rng::SplitMix64;
 pub use segment::{
-    PlanError, SegmentOptions, plan_mission, plan_mission_budgeted, segment_from, segment_tour,
-    segment_tour_budgeted, tsp_order,
+    HopLimit, PlanError, SegmentOptions, plan_mission, plan_mission_budgeted, segment_from,
+    segment_tour, segment_tour_budgeted, segment_tour_limited, tsp_order,
 };
 pub use tick_grid::ticks_covering;
 pub use ugv_time::{UgvMotion, ugv_motion, ugv_time_to_go};

@@ -11,7 +11,7 @@
 //! and burns, so the segment's fuel is its ticks' burn, and the tick that would reach the
 //! reserve is never flown. Each stop adds the refuel ticks; both vehicles end at the depot, where
 //! the UAV lands once within the rendezvous radius of the waiting UGV. A segment must also pass
-//! the online planner's own take-off check (`take_off`), which bounds the UGV more strictly
+//! the online planner's own take-off check (`crate::take_off`), which bounds the UGV more strictly
 //! than the time counted here: a site the planner would move back at take-off is never chosen,
 //! so the optimum is a plan the string model flies as it is.
 //!
@@ -21,17 +21,15 @@
 //! pi: the UGV drives either way); when the UGV never binds the fuel limit this loses nothing,
 //! and `tests` check the programme against brute force over every set of sites.
 
-mod take_off;
-
 use crate::geometry::Pose;
 use crate::params::MissionParams;
 use crate::path::TourPath;
 use crate::plan::{Plan, Segment};
+use crate::take_off::{self, TakeOff};
 use crate::tick_grid::ticks_covering;
 use crate::ugv_time::ugv_motion;
 use nalgebra::Point2;
 use std::f64::consts::PI;
-use take_off::TakeOff;
 use thiserror::Error;
 
 /// m, the default candidate spacing along each edge.

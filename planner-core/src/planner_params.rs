@@ -98,6 +98,13 @@ pub const TETHER_EXTEND: f64 = 2.0;
 /// Chosen with [`TETHER_EXTEND`] on the same tuning grids; 0 never moves it back early.
 pub const TETHER_SHORTEN: f64 = 1.3;
 
+/// `tether` moves the site on only as far as the UGV gets within this share of the UAV's refuel
+/// time after the UAV's budgeted arrival (the default `planner.tether_patience`): a UGV later
+/// than that keeps the UAV hovering longer than the move saves. Chosen on the tuning grids of
+/// docs/policies.md, where 0.1 to 0.3 of the refuel time do about as well and 1 (the earlier
+/// default) and 0 worse.
+pub const TETHER_PATIENCE_SHARE: f64 = 0.25;
+
 /// The planner's configuration: public, declared by the operator in the scenario's `[planner]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct PlannerParams {
@@ -117,7 +124,8 @@ pub struct PlannerParams {
     /// [`TETHER_SHORTEN`]; 0: never).
     pub tether_shorten: Option<f64>,
     /// s: how much later than the UAV's budgeted arrival the UGV may reach a site `tether`
-    /// moves on (default: the UAV's refuel time, see [`PlannerParams::tether_patience`]).
+    /// moves on (default: a quarter of the UAV's refuel time, see
+    /// [`PlannerParams::tether_patience`]).
     pub tether_patience: Option<f64>,
 }
 
@@ -155,10 +163,10 @@ impl PlannerParams {
     }
 
     /// s the UGV may reach a site moved on after the UAV's budgeted arrival, declared or the
-    /// default `refuel_time` (s): hovering longer for it costs more than the landing the move
-    /// may save.
+    /// default [`TETHER_PATIENCE_SHARE`] of `refuel_time` (s).
     pub fn tether_patience(&self, refuel_time: f64) -> f64 {
-        self.tether_patience.unwrap_or(refuel_time)
+        self.tether_patience
+            .unwrap_or(TETHER_PATIENCE_SHARE * refuel_time)
     }
 
     /// The reserve `reserve` budgets per target: declared, else twice the expected cost.

@@ -6,13 +6,17 @@
 //! and, for `tether`, that the remaining tour is cut afresh at every rendezvous. docs/policies.md
 //! has the comparison.
 
+use crate::geometry::Pose;
 use crate::optimum::{self, Optimum, OptimumOptions};
 use crate::params::MissionParams;
 use crate::plan::Plan;
 pub use crate::planner_params::{
-    PlannerParams, Policy, PolicyError, TETHER_EXTEND, TETHER_MARGIN, TETHER_SHORTEN, UnknownPolicy,
+    PlannerParams, Policy, PolicyError, TETHER_EXTEND, TETHER_MARGIN, TETHER_PATIENCE_SHARE,
+    TETHER_SHORTEN, UnknownPolicy,
 };
-use crate::segment::{PlanError, SegmentOptions, plan_mission_budgeted, segment_tour_budgeted};
+use crate::segment::{
+    HopLimit, PlanError, SegmentOptions, segment_from, segment_tour_limited, tsp_order,
+};
 
 /// `tether` re-cuts the tour ahead when its cost estimate moved by more than this share since
 /// the last cut (or the site left the plan).
@@ -97,10 +101,18 @@ pub fn phase1_plan_on(
     tour: Option<&[usize]>,
 ) -> Result<Plan, PlanError> {
     let budget = phase1_budget(params, oracle.map(|o| o.costs))?;
-    let cut = match tour.filter(|t| crate::tsp::is_permutation(t, params.targets.len())) {
-        Some(t) => segment_tour_budgeted(params, t, &budget)?,
-        None => plan_mission_budgeted(params, options, &budget)?,
+    params.check()?;
+    let solved;
+    let order = match tour.filter(|t| crate::tsp::is_permutation(t, params.targets.len())) {
+        Some(t) => t,
+        None => {
+            solved = tsp_order(params, options);
+            &solved
+        }
     };
+    let limit = hop_limit(params.planner.policy, dt);
+    let cut = segment_tour_limited(params, order, &budget, limit)
+        .or_else(|_| segment_tour_limited(params, order, &budget, HopLimit::Endurance))?;
     let (Policy::Clairvoyant, Some(oracle)) = (params.planner.policy, oracle) else {
         return Ok(cut);
     };
@@ -116,6 +128,30 @@ pub fn phase1_plan_on(
     Ok(best
         .and_then(|x| optimum::plan_of(params, &x))
         .unwrap_or(cut))
+}
+
+/// The bound `policy`'s cuts hold each UGV hop to at `dt` s per tick: `tether` plans only hops
+/// its take-off check lets it fly, so its sites are not moved back at take-off (on a slow UGV,
+/// where every hop is at the limit, the paper's bound has a third of them moved back, most past
+/// a target: docs/policies.md); the other policies keep the paper's cut.
+pub fn hop_limit(policy: Policy, dt: f64) -> HopLimit {
+    match policy {
+        Policy::Tether => HopLimit::TakeOff { dt },
+        _ => HopLimit::Endurance,
+    }
+}
+
+/// Mid-mission: cuts `start -> order -> depot` within `limit`, or within the paper's bound when
+/// no cut meets `limit` (the take-off check then moves a site back, as for any policy).
+pub fn recut_from(
+    params: &MissionParams,
+    start: Pose,
+    order: &[usize],
+    budget: &[f64],
+    limit: HopLimit,
+) -> Result<Plan, PlanError> {
+    segment_from(params, start, order, budget, limit)
+        .or_else(|_| segment_from(params, start, order, budget, HopLimit::Endurance))
 }
 
 /// Caps every budget at [`MAX_BUDGET_SHARE`] of the usable tank (negative or NaN read as 0).

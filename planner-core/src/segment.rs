@@ -12,6 +12,7 @@ use crate::geometry::Pose;
 use crate::params::{MissionParams, ParamsError};
 use crate::path::TourPath;
 use crate::plan::{Plan, Segment};
+use crate::take_off::TakeOff;
 use crate::tsp::{self, Euclidean, StopRule};
 use crate::ugv_time::ugv_motion;
 use nalgebra::Point2;
@@ -95,6 +96,18 @@ impl Default for SegmentOptions {
     }
 }
 
+/// The bound every UGV hop of a cut must meet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HopLimit {
+    /// The paper's: the UGV's time-to-go within the UAV's endurance.
+    Endurance,
+    /// Also the online planner's take-off check at `dt` s per tick (its worst-case UGV bound
+    /// from a report a few ticks old, the radio's delay, a UGV the landing UAV held up to a
+    /// rendezvous radius short): a cut whose hops pass it is flown as planned, where a cut at
+    /// the paper's limit has its sites moved back at take-off, often past a target.
+    TakeOff { dt: f64 },
+}
+
 /// Phase 1 end to end: TSP over depot and targets, then segmentation.
 pub fn plan_mission(params: &MissionParams, options: SegmentOptions) -> Result<Plan, PlanError> {
     plan_mission_budgeted(params, options, &[])
@@ -140,12 +153,22 @@ pub fn segment_tour_budgeted(
     order: &[usize],
     budget: &[f64],
 ) -> Result<Plan, PlanError> {
+    segment_tour_limited(params, order, budget, HopLimit::Endurance)
+}
+
+/// As [`segment_tour_budgeted`], every hop within `limit`.
+pub fn segment_tour_limited(
+    params: &MissionParams,
+    order: &[usize],
+    budget: &[f64],
+    limit: HopLimit,
+) -> Result<Plan, PlanError> {
     params.check()?;
     let forward = TourPath::new(params.depot, &params.targets, order);
     let backward = forward.reversed();
     let start = Pose::new(params.depot, params.ugv.heading);
-    let a = cut(params, &forward, start, budget);
-    let b = cut(params, &backward, start, budget);
+    let a = cut(params, &forward, start, budget, limit);
+    let b = cut(params, &backward, start, budget, limit);
     match (a, b) {
         (Ok(a), Ok(b)) => {
             let key = |p: &Plan| (p.segments.len(), p.ugv_length);
@@ -170,10 +193,11 @@ pub fn segment_from(
     start: Pose,
     order: &[usize],
     budget: &[f64],
+    limit: HopLimit,
 ) -> Result<Plan, PlanError> {
     params.check()?;
     let path = TourPath::open(start.position, &params.targets, order, params.depot);
-    cut(params, &path, start, budget)
+    cut(params, &path, start, budget, limit)
 }
 
 /// A possible refuel site on the tour.
@@ -256,6 +280,7 @@ fn cut(
     path: &TourPath,
     start: Pose,
     budget: &[f64],
+    limit: HopLimit,
 ) -> Result<Plan, PlanError> {
     let range = params.uav.range_m();
     let endurance = params.uav.endurance_s();
@@ -281,6 +306,10 @@ fn cut(
         heading: start.heading,
         pred: usize::MAX,
     });
+    let take_off = match limit {
+        HopLimit::Endurance => None,
+        HopLimit::TakeOff { dt } => Some(TakeOff::new(params, dt)),
+    };
     let range_limit = range * (1.0 + LIMIT_TOL);
     let time_limit = endurance * (1.0 + LIMIT_TOL);
     let mut window_start = 0;
@@ -304,7 +333,9 @@ fn cut(
                 continue;
             }
             let m = ugv_motion(&params.ugv, Pose::new(ci.point, li.heading), cj.point);
-            if m.time > time_limit {
+            if m.time > time_limit
+                || take_off.is_some_and(|t| !take_off_allows(&t, &cands, &labels, i, cj.point))
+            {
                 continue;
             }
             let cand = Label {
@@ -344,6 +375,25 @@ fn cut(
     }
     chain.reverse();
     Ok(build_plan(params, path, &cands, &chain, start.heading))
+}
+
+/// Whether the take-off check lets the UGV, at candidate `i` as its label reached it, drive on
+/// to `to`. At the start it stands where it reported; at a site the landing UAV may have held it
+/// up to a rendezvous radius short, so its heading is as uncertain as that start allows.
+fn take_off_allows(
+    t: &TakeOff,
+    cands: &[Candidate],
+    labels: &[Option<Label>],
+    i: usize,
+    to: Point2<f64>,
+) -> bool {
+    let Some(l) = labels[i] else { return false };
+    let from = cands[i].point;
+    if l.pred == usize::MAX {
+        return t.ugv_allows(from, l.heading, false, 0.0, to);
+    }
+    let slop = t.heading_slop(cands[l.pred].point, l.pred != 0, from);
+    t.ugv_allows(from, l.heading, true, slop, to)
 }
 
 fn build_plan(
@@ -458,7 +508,7 @@ mod tests {
             Point2::new(45.0, 45.0),
         ]);
         let start = Pose::new(Point2::new(10.0, 5.0), 0.0);
-        let plan = segment_from(&p, start, &[1, 2], &[3.0, 3.0, 3.0]).unwrap();
+        let plan = segment_from(&p, start, &[1, 2], &[3.0, 3.0, 3.0], HopLimit::Endurance).unwrap();
         assert_eq!(plan.order, vec![1, 2]);
         assert_eq!(plan.segments[0].start, start.position);
         assert_eq!(plan.segments.last().unwrap().end, p.depot);
@@ -477,5 +527,43 @@ mod tests {
             Err(PlanError::Infeasible { .. }) => {}
             other => panic!("expected infeasible, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn a_take_off_limited_cut_plans_only_hops_the_take_off_check_flies() {
+        // A slow UGV (0.4 m/s: 10 m a tank) on a 40-target tour: every hop is at its limit.
+        let targets: Vec<Point2<f64>> = (0..40u32)
+            .map(|i| Point2::new((i * 37 % 50) as f64 + 0.5, (i * 23 % 50) as f64 + 0.5))
+            .collect();
+        let mut p = paper_like(targets);
+        p.ugv.speed = 0.4;
+        let order = tsp_order(&p, SegmentOptions::default());
+        let dt = 0.1;
+        let t = TakeOff::new(&p, dt);
+        // Whether a UGV held at each site (its heading as the cut drove it) reaches the next.
+        let failing_hops = |plan: &Plan| {
+            let mut heading = p.ugv.heading;
+            let mut failing = 0;
+            for (k, s) in plan.segments.iter().enumerate() {
+                let slop = match k {
+                    0 => 0.0,
+                    _ => t.heading_slop(plan.segments[k - 1].start, k > 1, s.start),
+                };
+                if !t.ugv_allows(s.start, heading, k > 0, slop, s.end) {
+                    failing += 1;
+                }
+                heading = ugv_motion(&p.ugv, Pose::new(s.start, heading), s.end).final_heading;
+            }
+            failing
+        };
+        let paper = segment_tour_limited(&p, &order, &[], HopLimit::Endurance).unwrap();
+        let online = segment_tour_limited(&p, &order, &[], HopLimit::TakeOff { dt }).unwrap();
+        assert!(
+            failing_hops(&paper) > 0,
+            "the paper's cut meets the check anyway"
+        );
+        assert_eq!(failing_hops(&online), 0);
+        assert!(online.segments.len() >= paper.segments.len());
+        validate_plan(&p, &online).unwrap();
     }
 }

@@ -28,7 +28,7 @@ const GOLDENS: [(&str, &[&str], &str); 3] = [
             "--expected-cost",
             "7",
         ],
-        "bbcee8b7ccda4fc938200ac3a4b1bbe33a2ab95404e2cd92c4ef4b3cc09ea719",
+        "e82ff572f4e56f4275bbb5c6317ef4f26617b9b24af49bf34cdbd862d89e9809",
     ),
 ];
 

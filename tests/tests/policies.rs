@@ -259,7 +259,7 @@ fn tether_moves_its_site_on_and_back_by_default_and_its_logs_check() {
             .unwrap()
             .contains(r#""tether_extend":0.0"#)
     );
-    let (_, log) = fly("tether-shorten-0.jsonl", &["--tether-shorten", "0"]);
+    let (no_shorten, log) = fly("tether-shorten-0.jsonl", &["--tether-shorten", "0"]);
     assert_eq!(early_backtracks(&log), 0);
     assert!(
         log.lines()
@@ -271,10 +271,11 @@ fn tether_moves_its_site_on_and_back_by_default_and_its_logs_check() {
         "tether-neither.jsonl",
         &["--tether-extend", "0", "--tether-shorten", "0"],
     );
-    // Without a prior, each move shortens the paper mission (docs/policies.md).
+    // Without a prior, either move alone shortens the paper mission, and both together beat
+    // the move on alone (docs/policies.md: 212.3, 211.75, 233.5 and 242.75 s).
     assert!(
-        both < no_extend && no_extend < neither,
-        "{both} {no_extend} {neither}"
+        no_extend < neither && no_shorten < neither && both < no_shorten,
+        "{both} {no_extend} {no_shorten} {neither}"
     );
 }
 
@@ -381,7 +382,7 @@ fn run_flies_a_policy_as_sim_does_and_draws_it() {
     assert!(std::fs::read(&run_log).unwrap() == std::fs::read(&sim_log).unwrap());
     let s = std::fs::read_to_string(&svg).unwrap();
     assert!(
-        s.contains("paper — policy tether — completed at t = 238.1 s"),
+        s.contains("paper — policy tether — completed at t = 209.9 s"),
         "{}",
         &s[..600]
     );

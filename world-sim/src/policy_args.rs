@@ -36,7 +36,8 @@ pub struct PolicyArgs {
     #[arg(long, value_name = "X")]
     pub tether_shorten: Option<f64>,
     /// s: `tether` moves the site on only as far as the UGV gets within this long after the
-    /// UAV's budgeted arrival (overrides planner.tether_patience; default: uav.refuel_time).
+    /// UAV's budgeted arrival (overrides planner.tether_patience; default: a quarter of
+    /// uav.refuel_time).
     #[arg(long, value_name = "S")]
     pub tether_patience: Option<f64>,
 }

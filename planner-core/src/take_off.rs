@@ -1,10 +1,10 @@
-//! Which segments the online planner lets a UAV take off on: the optimum must be a plan the
-//! string model flies, and at every take-off its Case 5 moves a site back unless both vehicles
-//! reach it by its own worst-case bounds. Those bounds are stricter than the times the
-//! programme counts for the mission: the UGV must reach the site itself (not only the
+//! Which segments the online planner lets a UAV take off on: at every take-off its Case 5 moves
+//! a site back unless both vehicles reach it by its own worst-case bounds. Those bounds are
+//! stricter than the paper's hop limit (the UGV's time-to-go within the UAV's endurance) and
+//! than the times the optimum counts: the UGV must reach the site itself (not only the
 //! rendezvous radius around it), from a report a few ticks old, and the UAV's reach is a tank
 //! less the tick it is about to fly. A segment that fails them is one the planner would cut
-//! short, so the programme never chooses it.
+//! short at take-off, so the optimum never chooses it and `tether`'s cuts never plan it.
 
 use crate::geometry::Pose;
 use crate::params::MissionParams;
@@ -15,11 +15,11 @@ use std::f64::consts::FRAC_PI_2;
 
 /// Ticks from a take-off until the UGV acts on the site published with it: the planner decides
 /// a tick ahead, and the UGV hears of the site on the next tick.
-pub(super) const ACT_TICKS: u64 = 2;
+pub(crate) const ACT_TICKS: u64 = 2;
 
 /// The online planner's take-off check, for a UAV on a full tank.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct TakeOff<'a> {
+pub(crate) struct TakeOff<'a> {
     params: &'a MissionParams,
     ticks: TickModel,
     /// Airborne ticks a full tank allows after the take-off tick.
