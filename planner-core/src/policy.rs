@@ -6,7 +6,6 @@
 //! and, for `tether`, that the remaining tour is cut afresh at every rendezvous. docs/policies.md
 //! has the comparison.
 
-use crate::geometry::Pose;
 use crate::optimum::{self, Optimum, OptimumOptions};
 use crate::params::MissionParams;
 use crate::plan::Plan;
@@ -14,9 +13,7 @@ pub use crate::planner_params::{
     PlannerParams, Policy, PolicyError, TETHER_EXTEND, TETHER_MARGIN, TETHER_PATIENCE_SHARE,
     TETHER_SHORTEN, UnknownPolicy,
 };
-use crate::segment::{
-    HopLimit, PlanError, SegmentOptions, segment_from, segment_tour_limited, tsp_order,
-};
+use crate::segment::{HopLimit, PlanError, SegmentOptions, segment_tour_limited, tsp_order};
 
 /// `tether` re-cuts the tour ahead when its cost estimate moved by more than this share since
 /// the last cut (or the site left the plan).
@@ -111,8 +108,7 @@ pub fn phase1_plan_on(
         }
     };
     let limit = hop_limit(params.planner.policy, dt);
-    let cut = segment_tour_limited(params, order, &budget, limit)
-        .or_else(|_| segment_tour_limited(params, order, &budget, HopLimit::Endurance))?;
+    let cut = segment_tour_limited(params, order, &budget, limit)?;
     let (Policy::Clairvoyant, Some(oracle)) = (params.planner.policy, oracle) else {
         return Ok(cut);
     };
@@ -139,19 +135,6 @@ pub fn hop_limit(policy: Policy, dt: f64) -> HopLimit {
         Policy::Tether => HopLimit::TakeOff { dt },
         _ => HopLimit::Endurance,
     }
-}
-
-/// Mid-mission: cuts `start -> order -> depot` within `limit`, or within the paper's bound when
-/// no cut meets `limit` (the take-off check then moves a site back, as for any policy).
-pub fn recut_from(
-    params: &MissionParams,
-    start: Pose,
-    order: &[usize],
-    budget: &[f64],
-    limit: HopLimit,
-) -> Result<Plan, PlanError> {
-    segment_from(params, start, order, budget, limit)
-        .or_else(|_| segment_from(params, start, order, budget, HopLimit::Endurance))
 }
 
 /// Caps every budget at [`MAX_BUDGET_SHARE`] of the usable tank (negative or NaN read as 0).

@@ -156,7 +156,8 @@ pub fn segment_tour_budgeted(
     segment_tour_limited(params, order, budget, HopLimit::Endurance)
 }
 
-/// As [`segment_tour_budgeted`], every hop within `limit`.
+/// As [`segment_tour_budgeted`], every hop within `limit` where a cut exists, else within the
+/// paper's limit (the take-off check then moves a site back, as for any policy).
 pub fn segment_tour_limited(
     params: &MissionParams,
     order: &[usize],
@@ -167,8 +168,8 @@ pub fn segment_tour_limited(
     let forward = TourPath::new(params.depot, &params.targets, order);
     let backward = forward.reversed();
     let start = Pose::new(params.depot, params.ugv.heading);
-    let a = cut(params, &forward, start, budget, limit);
-    let b = cut(params, &backward, start, budget, limit);
+    let a = cut_within(params, &forward, start, budget, limit);
+    let b = cut_within(params, &backward, start, budget, limit);
     match (a, b) {
         (Ok(a), Ok(b)) => {
             let key = |p: &Plan| (p.segments.len(), p.ugv_length);
@@ -187,7 +188,8 @@ pub fn segment_tour_limited(
 }
 
 /// Mid-mission: cuts what is left, `start -> order -> depot`, for a UGV at `start` (its
-/// heading) with a full tank. Only this direction: the UAV is where it is.
+/// heading) with a full tank, within `limit` as [`segment_tour_limited`]. Only this direction:
+/// the UAV is where it is.
 pub fn segment_from(
     params: &MissionParams,
     start: Pose,
@@ -197,7 +199,21 @@ pub fn segment_from(
 ) -> Result<Plan, PlanError> {
     params.check()?;
     let path = TourPath::open(start.position, &params.targets, order, params.depot);
-    cut(params, &path, start, budget, limit)
+    cut_within(params, &path, start, budget, limit)
+}
+
+/// The cut within `limit`, or within the paper's when none meets `limit`.
+fn cut_within(
+    params: &MissionParams,
+    path: &TourPath,
+    start: Pose,
+    budget: &[f64],
+    limit: HopLimit,
+) -> Result<Plan, PlanError> {
+    cut(params, path, start, budget, limit).or_else(|e| match limit {
+        HopLimit::Endurance => Err(e),
+        HopLimit::TakeOff { .. } => cut(params, path, start, budget, HopLimit::Endurance),
+    })
 }
 
 /// A possible refuel site on the tour.

@@ -22,7 +22,8 @@ use crate::ugv_bound::ugv_worst_time_to_site;
 use crate::geometry::Pose;
 use crate::params::{AbandonRule, MissionParams};
 use crate::plan::Plan;
-use crate::policy::{Policy, cap_budget, hop_limit, recut_from};
+use crate::policy::{Policy, cap_budget, hop_limit};
+use crate::segment::segment_from;
 use cursor::SegmentCursor;
 use learner::CostLearner;
 use link::LinkMonitor;
@@ -649,7 +650,7 @@ impl OnlinePlanner {
         let budget = cap_budget(&self.params, budget);
         let start = Pose::new(x, self.link.ugv().pose.heading);
         let limit = hop_limit(self.policy, self.ticks.dt);
-        if let Ok(plan) = recut_from(&self.params, start, &order, &budget, limit) {
+        if let Ok(plan) = segment_from(&self.params, start, &order, &budget, limit) {
             self.cursor.replace_plan(plan);
         }
     }
