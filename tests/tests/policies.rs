@@ -272,7 +272,8 @@ fn tether_moves_its_site_on_and_back_by_default_and_its_logs_check() {
         &["--tether-extend", "0", "--tether-shorten", "0"],
     );
     // Without a prior, either move alone shortens the paper mission, and both together beat
-    // the move on alone (docs/policies.md: 212.3, 211.75, 233.5 and 242.75 s).
+    // the move on alone (212.3 s both, 211.75 s the move back alone, 233.5 s the move on alone,
+    // 242.75 s neither, when written).
     assert!(
         no_extend < neither && no_shorten < neither && both < no_shorten,
         "{both} {no_extend} {no_shorten} {neither}"
