@@ -367,21 +367,25 @@ fn cut(
         labels[j] = best;
     }
 
-    let goal = cands.len() - 1;
-    if labels[goal].is_none() {
-        let reached = (0..cands.len())
-            .rev()
-            .find(|&j| labels[j].is_some())
-            .unwrap_or(0);
+    let chain = best_chain(&labels).ok_or_else(|| {
+        let reached = labels.iter().rposition(Option::is_some).unwrap_or(0);
         let c = cands[reached];
-        return Err(PlanError::Infeasible {
+        PlanError::Infeasible {
             arc: c.arc,
             length: path.length(),
             x: c.point.x,
             y: c.point.y,
             endurance,
-        });
-    }
+        }
+    })?;
+    Ok(build_plan(params, path, &cands, &chain, start.heading))
+}
+
+/// The candidates of the best labelled way to the last one, from the first, or `None` when the
+/// last one has no label.
+fn best_chain(labels: &[Option<Label>]) -> Option<Vec<usize>> {
+    let goal = labels.len() - 1;
+    labels[goal]?;
     let mut chain = vec![goal];
     while let Some(l) = labels[*chain.last().expect("non-empty")] {
         if l.pred == usize::MAX {
@@ -390,7 +394,7 @@ fn cut(
         chain.push(l.pred);
     }
     chain.reverse();
-    Ok(build_plan(params, path, &cands, &chain, start.heading))
+    Some(chain)
 }
 
 /// Whether the take-off check lets the UGV, at candidate `i` as its label reached it, drive on
