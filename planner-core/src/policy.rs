@@ -127,9 +127,10 @@ pub fn phase1_plan_on(
 }
 
 /// The bound `policy`'s cuts hold each UGV hop to at `dt` s per tick: `tether` plans only hops
-/// its take-off check lets it fly, so its sites are not moved back at take-off (on a slow UGV,
-/// where every hop is at the limit, the paper's bound has a third of them moved back, most past
-/// a target: docs/policies.md); the other policies keep the paper's cut.
+/// its take-off check lets it fly, so its sites are not moved back at take-off (on a slow UGV
+/// every hop sits at the paper's bound, and about a third of the take-offs moved their site
+/// back, often past a target: docs/policies.md, rule 6); the other policies keep the paper's
+/// cut.
 pub fn hop_limit(policy: Policy, dt: f64) -> HopLimit {
     match policy {
         Policy::Tether => HopLimit::TakeOff { dt },
