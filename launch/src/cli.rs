@@ -274,6 +274,11 @@ pub struct SweepArgs {
     /// (planner.tether_patience) [default: the file's, else a quarter of the refuel time, 2.5].
     #[arg(long, value_name = "S", conflicts_with = "merge")]
     pub tether_patience: Option<f64>,
+    /// s: how much sooner a nearer site must be predicted than the furthest for `tether` to
+    /// move its site on less far, for every mission (planner.tether_lookahead; 0: always the
+    /// furthest) [default: the file's, else half the refuel time, 5].
+    #[arg(long, value_name = "S", conflicts_with = "merge")]
+    pub tether_lookahead: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,

@@ -105,6 +105,15 @@ pub const TETHER_SHORTEN: f64 = 1.3;
 /// default) and 0 worse.
 pub const TETHER_PATIENCE_SHARE: f64 = 0.25;
 
+/// Before `tether` moves the site on, it predicts the time to a point a few tanks ahead from
+/// each site it could choose (the current one, and the furthest on each leg it may move to)
+/// and moves the site less far, or not at all, only when that is predicted this share of the
+/// refuel time sooner than the furthest (the default `planner.tether_lookahead`). The
+/// prediction is a cut on estimates, so small differences are noise; where the UGV is slow,
+/// the furthest site can drag it off its line for the hops after and the difference is real.
+/// Chosen on the tuning grids of docs/policies.md.
+pub const TETHER_LOOKAHEAD_SHARE: f64 = 0.5;
+
 /// The planner's configuration: public, declared by the operator in the scenario's `[planner]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct PlannerParams {
@@ -127,6 +136,11 @@ pub struct PlannerParams {
     /// moves on (default: a quarter of the UAV's refuel time, see
     /// [`PlannerParams::tether_patience`]).
     pub tether_patience: Option<f64>,
+    /// s: how much sooner a nearer site must be predicted to reach a point ahead than the
+    /// furthest one `tether` may move its site on to, for it to be chosen instead (default:
+    /// half the UAV's refuel time, see [`PlannerParams::tether_lookahead`]; 0: always the
+    /// furthest).
+    pub tether_lookahead: Option<f64>,
 }
 
 #[derive(Debug, Error, PartialEq)]
@@ -167,6 +181,13 @@ impl PlannerParams {
     pub fn tether_patience(&self, refuel_time: f64) -> f64 {
         self.tether_patience
             .unwrap_or(TETHER_PATIENCE_SHARE * refuel_time)
+    }
+
+    /// s a nearer site must be predicted to gain over the furthest one the site may move on to,
+    /// declared or the default [`TETHER_LOOKAHEAD_SHARE`] of `refuel_time` (s); 0: never looks.
+    pub fn tether_lookahead(&self, refuel_time: f64) -> f64 {
+        self.tether_lookahead
+            .unwrap_or(TETHER_LOOKAHEAD_SHARE * refuel_time)
     }
 
     /// The reserve `reserve` budgets per target: declared, else twice the expected cost.

@@ -197,8 +197,22 @@ pub fn segment_from(
     budget: &[f64],
     limit: HopLimit,
 ) -> Result<Plan, PlanError> {
+    segment_to(params, start, order, params.depot, budget, limit)
+}
+
+/// As [`segment_from`], the path `start -> order -> end` ending (and its last site) at `end`
+/// instead of the depot: a stretch of the tour ahead, as `tether` compares the sites it could
+/// move on to by how they carry on to a common point.
+pub fn segment_to(
+    params: &MissionParams,
+    start: Pose,
+    order: &[usize],
+    end: Point2<f64>,
+    budget: &[f64],
+    limit: HopLimit,
+) -> Result<Plan, PlanError> {
     params.check()?;
-    let path = TourPath::open(start.position, &params.targets, order, params.depot);
+    let path = TourPath::open(start.position, &params.targets, order, end);
     cut_within(params, &path, start, budget, limit)
 }
 

@@ -19,7 +19,7 @@ use thiserror::Error;
 use crate::Role;
 
 /// Bumped whenever the bytes of any message change meaning.
-pub const PROTOCOL_VERSION: u16 = 5;
+pub const PROTOCOL_VERSION: u16 = 6;
 
 /// Largest frame accepted, bytes. A tick's messages are tens of bytes; plans are the largest.
 pub const MAX_FRAME: usize = 1 << 20;

@@ -127,6 +127,9 @@ pub enum Event {
         /// s: `tether`'s patience for the UGV when the site moves on, if declared.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         tether_patience: Option<f64>,
+        /// s: the gain `tether`'s look ahead needs to move the site on less far, if declared.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tether_lookahead: Option<f64>,
         /// The UGV is a robot outside tether (`--ugv external`): its poses are its odometry.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         external_ugv: bool,

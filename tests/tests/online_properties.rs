@@ -201,30 +201,34 @@ proptest! {
 
 /// A mission of `base` flown by a replanning policy other than `paper`, with declared priors
 /// from a tenth to three times the costs' true mean (or none), and `tether` moving its site on
-/// (`tether_extend`, with any `tether_patience`) and back early (`tether_shorten`) or not.
+/// (`tether_extend`, with any `tether_patience` and `tether_lookahead`) and back early
+/// (`tether_shorten`) or not.
 fn with_policy(base: impl Strategy<Value = Case>) -> impl Strategy<Value = Case> {
     let knob = |hi: f64| prop_oneof![Just(None), Just(Some(0.0)), (0.0..hi).prop_map(Some)];
     (
         base,
         prop::sample::select(vec![Policy::Reserve, Policy::Clairvoyant, Policy::Tether]),
         prop_oneof![Just(None), (0.1..3.0f64).prop_map(Some)],
-        (knob(3.0), knob(3.0), knob(30.0)),
+        (knob(3.0), knob(3.0), knob(30.0), knob(30.0)),
     )
-        .prop_map(|(Case(mut s), policy, bias, (extend, shorten, patience))| {
-            let costs = s.draw_costs();
-            let mean = costs.iter().sum::<f64>() / costs.len().max(1) as f64;
-            let expected = bias.map(|b| b * mean);
-            s.params.planner = PlannerParams {
-                policy,
-                expected_cost: expected,
-                reserve_per_target: Some(bias.unwrap_or(1.0) * mean * 1.7),
-                tether_extend: extend,
-                tether_shorten: shorten,
-                tether_patience: patience,
-                ..PlannerParams::default()
-            };
-            Case(s)
-        })
+        .prop_map(
+            |(Case(mut s), policy, bias, (extend, shorten, patience, lookahead))| {
+                let costs = s.draw_costs();
+                let mean = costs.iter().sum::<f64>() / costs.len().max(1) as f64;
+                let expected = bias.map(|b| b * mean);
+                s.params.planner = PlannerParams {
+                    policy,
+                    expected_cost: expected,
+                    reserve_per_target: Some(bias.unwrap_or(1.0) * mean * 1.7),
+                    tether_extend: extend,
+                    tether_shorten: shorten,
+                    tether_patience: patience,
+                    tether_lookahead: lookahead,
+                    ..PlannerParams::default()
+                };
+                Case(s)
+            },
+        )
 }
 
 proptest! {

@@ -184,13 +184,17 @@ fn bad_policy_input_is_a_usage_error() {
         "{}",
         stderr(&o)
     );
-    for flag in ["--tether-shorten=-1", "--tether-patience=NaN"] {
+    for flag in [
+        "--tether-shorten=-1",
+        "--tether-patience=NaN",
+        "--tether-lookahead=-3",
+    ] {
         let o = tether!(&["sim", "scenarios/paper.toml", flag]);
         assert_eq!(o.status.code(), Some(2), "{flag}");
         let name = flag.split('=').next().unwrap();
         assert!(stderr(&o).contains(name), "{}", stderr(&o));
     }
-    for field in ["tether_shorten", "tether_patience"] {
+    for field in ["tether_shorten", "tether_patience", "tether_lookahead"] {
         let bad = write(
             &format!("bad-{field}.toml"),
             &format!("{base}\n[planner]\n{field} = -2.0\n"),
@@ -205,29 +209,30 @@ fn bad_policy_input_is_a_usage_error() {
     }
 }
 
+/// Flies `scenario` with `extra` flags, its log written to `name` in the test's folder; the
+/// run and `tether check --strict` of its log must succeed. Returns the mission time (s) and
+/// the log.
+fn fly_checked(scenario: &str, name: &str, extra: &[&str]) -> (f64, String) {
+    let log = out_dir!("policies").join(name);
+    let mut args = vec!["sim", scenario, "--events", log.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let o = tether!(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(0), "{}{}", stdout(&c), stderr(&c));
+    let text = std::fs::read_to_string(&log).unwrap();
+    (summary(&o)["mission_time"].as_f64().unwrap(), text)
+}
+
 /// `tether` moving its site on and back after a target finished: by default the log shows
 /// both (reason `extend`, and a `backtrack` at the tick a target finished), each can be turned
 /// off, the settings given are recorded in `mission_start`, and every log passes the checker.
 #[test]
 fn tether_moves_its_site_on_and_back_by_default_and_its_logs_check() {
-    let dir = out_dir!("policies");
     let fly = |name: &str, extra: &[&str]| {
-        let log = dir.join(name);
-        let mut args = vec![
-            "sim",
-            "scenarios/paper.toml",
-            "--policy",
-            "tether",
-            "--events",
-            log.to_str().unwrap(),
-        ];
+        let mut args = vec!["--policy", "tether"];
         args.extend_from_slice(extra);
-        let o = tether!(&args);
-        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-        let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
-        assert_eq!(c.status.code(), Some(0), "{}{}", stdout(&c), stderr(&c));
-        let text = std::fs::read_to_string(&log).unwrap();
-        (summary(&o)["mission_time"].as_f64().unwrap(), text)
+        fly_checked("scenarios/paper.toml", name, &args)
     };
     // Backtracks at a tick where a target finished: the site moved back early.
     let early_backtracks = |log: &str| {
@@ -278,6 +283,68 @@ fn tether_moves_its_site_on_and_back_by_default_and_its_logs_check() {
         no_extend < neither && no_shorten < neither && both < no_shorten,
         "{both} {no_extend} {no_shorten} {neither}"
     );
+}
+
+/// `tether`'s look ahead (rule 7) on a slow UGV with a small tank, where it matters: by default
+/// it keeps some moves on shorter than the furthest, `--tether-lookahead 0` always takes the
+/// furthest (and `mission_start` records it), both logs pass the checker, and on this mission
+/// the look ahead lands sooner (721.6 s against 730.5 s when written).
+#[test]
+fn tether_looks_ahead_before_moving_its_site_on_where_the_ugv_is_slow() {
+    let scenario = write(
+        "slow-ugv.toml",
+        r#"name = "slow-ugv"
+seed = 966882608992491936
+depot = [25.0, 25.0]
+[area]
+width = 50.0
+height = 50.0
+[uav]
+speed = 2.0
+fuel_capacity = 50.0
+fuel_per_metre = 1.0
+refuel_time = 10.0
+[ugv]
+speed = 0.4
+turn_rate = 0.4
+heading = 0.0
+[targets]
+random = 40
+[processing]
+model = "uniform"
+min = 2.083333333333333
+max = 12.5
+on_abandon = "restart"
+[planner]
+policy = "tether"
+expected_cost = 7.291666666666666
+[sim]
+dt = 0.1
+max_time = 8550.0
+"#,
+    );
+    let fly = |name: &str, extra: &[&str]| fly_checked(scenario.to_str().unwrap(), name, extra);
+    let extends = |log: &str| -> Vec<String> {
+        log.lines()
+            .filter(|l| l.contains(r#""reason":"extend""#))
+            .map(str::to_string)
+            .collect()
+    };
+    let (looked, log) = fly("slow-ugv-lookahead.jsonl", &[]);
+    assert!(!log.lines().next().unwrap().contains("tether_lookahead"));
+    let (furthest, off) = fly("slow-ugv-furthest.jsonl", &["--tether-lookahead", "0"]);
+    assert!(
+        off.lines()
+            .next()
+            .unwrap()
+            .contains(r#""tether_lookahead":0.0"#)
+    );
+    assert_ne!(
+        extends(&log),
+        extends(&off),
+        "the look ahead changed no move"
+    );
+    assert!(looked < furthest, "{looked} {furthest}");
 }
 
 /// Counts occurrences of `needle`.

@@ -40,6 +40,11 @@ pub struct PolicyArgs {
     /// uav.refuel_time).
     #[arg(long, value_name = "S")]
     pub tether_patience: Option<f64>,
+    /// s: before `tether` moves the site on, it moves it less far (or not at all) only when
+    /// that is predicted this much sooner to a point a few tanks ahead; 0 always moves it to
+    /// the furthest (overrides planner.tether_lookahead; default: half of uav.refuel_time).
+    #[arg(long, value_name = "S")]
+    pub tether_lookahead: Option<f64>,
 }
 
 impl PolicyArgs {
@@ -72,6 +77,12 @@ impl PolicyArgs {
                 "number of seconds",
                 self.tether_patience,
                 &mut p.tether_patience,
+            ),
+            (
+                "--tether-lookahead",
+                "number of seconds",
+                self.tether_lookahead,
+                &mut p.tether_lookahead,
             ),
             (
                 "--expected-cost",
@@ -122,6 +133,9 @@ impl PolicyArgs {
         }
         if let Some(x) = self.tether_patience {
             out.extend(["--tether-patience".to_string(), x.to_string()]);
+        }
+        if let Some(x) = self.tether_lookahead {
+            out.extend(["--tether-lookahead".to_string(), x.to_string()]);
         }
         out
     }

@@ -139,6 +139,7 @@ struct RawPlanner {
     tether_extend: Option<Spanned<f64>>,
     tether_shorten: Option<Spanned<f64>>,
     tether_patience: Option<Spanned<f64>>,
+    tether_lookahead: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -533,6 +534,9 @@ fn read_planner(cx: &Ctx<'_>, raw: Option<&RawPlanner>) -> Result<PlannerParams,
     }
     if let Some(v) = &raw.tether_patience {
         p.tether_patience = Some(cx.non_negative("planner.tether_patience", v)?);
+    }
+    if let Some(v) = &raw.tether_lookahead {
+        p.tether_lookahead = Some(cx.non_negative("planner.tether_lookahead", v)?);
     }
     Ok(p)
 }

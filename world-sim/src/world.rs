@@ -271,6 +271,7 @@ impl World {
                 tether_extend: p.planner.tether_extend,
                 tether_shorten: p.planner.tether_shorten,
                 tether_patience: p.planner.tether_patience,
+                tether_lookahead: p.planner.tether_lookahead,
                 external_ugv: self.external_ugv,
             },
         );

@@ -104,7 +104,7 @@ pub struct Fixed {
     pub prior: Prior,
     /// The base file's `seed`, mixed into every mission's seed (`None` for the built-in square).
     pub base_seed: Option<u64>,
-    /// `planner.tether_margin`, `tether_extend`, `tether_shorten` and `tether_patience` for
+    /// `planner.tether_margin`, `tether_extend`, `tether_shorten`, `tether_patience` and `tether_lookahead` for
     /// every mission (`--tether-margin`, `--tether-extend`, ...; `None`: the file's, or the
     /// default). Not in the seed: an ablation
     /// flies the same missions.
@@ -119,6 +119,8 @@ pub struct TetherKnobs {
     pub shorten: Option<f64>,
     /// s
     pub patience: Option<f64>,
+    /// s
+    pub lookahead: Option<f64>,
 }
 
 impl TetherKnobs {
@@ -129,6 +131,7 @@ impl TetherKnobs {
             ("tether_extend", "--tether-extend", self.extend),
             ("tether_shorten", "--tether-shorten", self.shorten),
             ("tether_patience", "--tether-patience", self.patience),
+            ("tether_lookahead", "--tether-lookahead", self.lookahead),
         ]
         .into_iter()
         .filter_map(|(field, flag, v)| v.map(|v| (field, flag, v)))

@@ -263,6 +263,7 @@ pub fn grid_with_priors(
             extend: args.tether_extend,
             shorten: args.tether_shorten,
             patience: args.tether_patience,
+            lookahead: args.tether_lookahead,
         },
     };
     check_fixed(&fixed)?;

@@ -72,6 +72,9 @@ pub struct GridAxes {
     /// `--tether-patience` (s); absent when not given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tether_patience: Option<f64>,
+    /// `--tether-lookahead` (s); absent when not given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tether_lookahead: Option<f64>,
 }
 
 impl Study {
@@ -105,6 +108,7 @@ impl Study {
                 tether_extend: g.fixed.tether.extend,
                 tether_shorten: g.fixed.tether.shorten,
                 tether_patience: g.fixed.tether.patience,
+                tether_lookahead: g.fixed.tether.lookahead,
             },
             seeds: g.seeds,
             shard: (shard != Shard::WHOLE).then(|| format!("{}/{}", shard.k, shard.n)),

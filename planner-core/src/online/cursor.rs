@@ -237,25 +237,26 @@ impl SegmentCursor {
     }
 
     /// Walks on from the site along the tour (through the targets after the segment, toward
-    /// the depot), one tick of flight at a time, and returns the furthest point beyond the site
-    /// that the UAV at `x` reaches within `max_ticks`, counting `work` ticks for every target
-    /// before the point that it has not processed (the segment's and those it would take on),
-    /// and that `fits` (given the point and those budgeted ticks to it: flight plus work); with
-    /// how many targets lie before it. `None` when nothing beyond the site qualifies. Stops at
-    /// the first leg the UAV cannot start.
-    pub fn furthest_ahead(
+    /// the depot), one tick of flight at a time, and returns, for every leg that has one, the
+    /// furthest point beyond the site that the UAV at `x` reaches within `max_ticks`, counting
+    /// `work` ticks for every target before the point that it has not processed (the segment's
+    /// and those it would take on), and that `fits` (given the point and those budgeted ticks
+    /// to it: flight plus work): how many targets lie before it, the point and those ticks,
+    /// nearest first. Empty when nothing beyond the site qualifies. Stops at the first leg the
+    /// UAV cannot start.
+    pub fn ahead_per_leg(
         &self,
         x: Point2<f64>,
         max_ticks: i64,
         work: i64,
         fits: &dyn Fn(Point2<f64>, i64) -> bool,
-    ) -> Option<(usize, Point2<f64>)> {
+    ) -> Vec<(usize, Point2<f64>, i64)> {
         let m = self.remaining.len();
         let a0 = self.in_segment;
         let way = |l: usize| if l == 0 { x } else { self.target_pos(l - 1) };
         // Flight ticks from x to the start of leg l (leg l ends at target l, or the depot).
         let mut flown = self.path_ticks_through(a0, x, way(a0));
-        let mut best = None;
+        let mut best = Vec::new();
         for l in a0..=m {
             let (from, to) = (
                 way(l),
@@ -282,8 +283,9 @@ impl SegmentCursor {
                     break;
                 }
                 let p = self.tick_point(from, to, len, j);
-                if fits(p, flown + l as i64 * work + j) {
-                    best = Some((l, p));
+                let ticks = flown + l as i64 * work + j;
+                if fits(p, ticks) {
+                    best.push((l, p, ticks));
                     break;
                 }
             }
@@ -424,14 +426,15 @@ mod tests {
         max_ticks: i64,
         work: i64,
         fits: &dyn Fn(Point2<f64>, i64) -> bool,
-    ) -> Option<(usize, Point2<f64>)> {
+    ) -> Vec<(usize, Point2<f64>, i64)> {
         let m = c.remaining.len();
         let mut way = vec![x];
         way.extend((0..m).map(|i| c.target_pos(i)));
         way.push(c.depot);
-        let mut best = None;
+        let mut best = Vec::new();
         for l in c.in_segment..=m {
             let (from, to) = (way[l], way[l + 1]);
+            let mut on_leg = None;
             let len = (to - from).norm();
             for j in 1..=c.ticks.flight(len) {
                 let d = (j as f64 * c.ticks.step_m).min(len);
@@ -445,17 +448,18 @@ mod tests {
                     .sum();
                 let used = flown + l as i64 * work;
                 if ahead && used <= max_ticks && fits(p, used) {
-                    best = Some((l, p));
+                    on_leg = Some((l, p, used));
                 }
             }
+            best.extend(on_leg);
         }
         best
     }
 
     proptest! {
-        /// The walk on from the site finds the furthest point a full scan finds.
+        /// The walk on from the site finds on every leg the furthest point a full scan finds.
         #[test]
-        fn the_walk_on_finds_the_furthest_point_a_full_scan_finds(
+        fn the_walk_on_finds_on_every_leg_the_furthest_point_a_full_scan_finds(
             points in prop::collection::vec((0.0..50.0f64, 0.0..50.0f64), 2..8),
             hold in 0usize..8,
             max_ticks in 0i64..700,
@@ -472,7 +476,7 @@ mod tests {
             c.site = from + (to - from) / 3.0;
             let fits = |p: Point2<f64>, used: i64| used % 3 != 1 && ((p.x * 5.0 + p.y * 11.0) as usize).is_multiple_of(ugv_every);
             prop_assert_eq!(
-                c.furthest_ahead(x, max_ticks, work, &fits),
+                c.ahead_per_leg(x, max_ticks, work, &fits),
                 ahead_all(&c, x, max_ticks, work, &fits)
             );
         }

@@ -14,6 +14,7 @@
 mod cursor;
 mod learner;
 mod link;
+mod lookahead;
 
 pub use crate::ticks::{FUEL_MARGIN, SNAP_M, TickModel};
 pub use crate::ugv_bound::ugv_worst_time;
@@ -27,6 +28,7 @@ use crate::segment::segment_from;
 use cursor::SegmentCursor;
 use learner::CostLearner;
 use link::LinkMonitor;
+use lookahead::SiteOption;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
@@ -592,11 +594,29 @@ impl OnlinePlanner {
             let ugv = self.ugv_arrival(p);
             ugv <= budget && ugv <= uav.saturating_add(patience)
         };
-        let Some((a, p)) = self.cursor.furthest_ahead(x, budget, work, &fits) else {
+        // Expected ticks: the estimate, not the multiple budgeted for safety, per target.
+        let spare = work - self.ticks.covering_fuel(self.learner.mean());
+        let options: Vec<SiteOption> = self
+            .cursor
+            .ahead_per_leg(x, budget, work, &fits)
+            .into_iter()
+            .map(|(before, point, ticks)| SiteOption {
+                before,
+                point,
+                uav_ticks: ticks - before as i64 * spare,
+            })
+            .collect();
+        let a0 = self.cursor.in_segment();
+        let current = SiteOption {
+            before: a0,
+            point: self.cursor.site,
+            uav_ticks: self.cursor.path_ticks_to(x, self.cursor.site) + a0 as i64 * (work - spare),
+        };
+        let Some(o) = self.choose_site(current, &options) else {
             return;
         };
-        self.cursor.hold(a);
-        *new_site = Some(self.move_site(p, SiteReason::Extend, events));
+        self.cursor.hold(o.before);
+        *new_site = Some(self.move_site(o.point, SiteReason::Extend, events));
     }
 
     /// `tether`, after a target finished in flight: when the segment's targets left, each
