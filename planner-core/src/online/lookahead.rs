@@ -17,8 +17,14 @@ use crate::policy::{cap_budget, hop_limit};
 use crate::segment::segment_to;
 
 /// Tanks of budgeted tour past the furthest site the comparison looks: a few segments, enough
-/// for the sites' effect on the hops after them to show, and a bounded cut at any tour size.
+/// for the sites' effect on the hops after them to show.
 pub const LOOKAHEAD_TANKS: f64 = 3.0;
+
+/// Most targets past the furthest site the comparison looks, whatever the tanks hold: the cuts
+/// cost time with every target, and where a tank holds hundreds (large coverage missions) the
+/// sites' effect shows within fewer. More than any mission of the studies holds, so there it
+/// never binds.
+pub const LOOKAHEAD_TARGETS: usize = 100;
 
 /// A site the UAV could land on: how many of the remaining targets lie before it, where it is,
 /// and the ticks the UAV is expected to take to it (flight plus the estimate per target).
@@ -66,8 +72,8 @@ impl OnlinePlanner {
     }
 
     /// The common point the options are compared at: the first remaining target at least
-    /// [`LOOKAHEAD_TANKS`] of budgeted tour past `point` (which lies before remaining[`before`]),
-    /// or the depot. Returns how many remaining targets lie before it, and the point.
+    /// [`LOOKAHEAD_TANKS`] of budgeted tour past `point` (which lies before remaining[`before`])
+    /// or [`LOOKAHEAD_TARGETS`] targets on, or the depot. Returns how many remaining targets lie before it, and the point.
     fn horizon(&self, before: usize, point: Point2<f64>) -> (usize, Point2<f64>) {
         let planner = &self.params.planner;
         let per_target =
@@ -77,7 +83,7 @@ impl OnlinePlanner {
         for i in before..self.cursor.remaining.len() {
             let to = self.cursor.target_pos(i);
             flown += (to - from).norm();
-            if flown >= reach {
+            if flown >= reach || i - before >= LOOKAHEAD_TARGETS {
                 return (i, to);
             }
             flown += per_target;
