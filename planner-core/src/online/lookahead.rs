@@ -26,6 +26,10 @@ pub const LOOKAHEAD_TANKS: f64 = 3.0;
 /// never binds.
 pub const LOOKAHEAD_TARGETS: usize = 100;
 
+/// s of slack on the pruning test, so that rounding in the bound never skips an option the
+/// full prediction would have chosen.
+const PRUNE_SLACK_S: f64 = 1e-6;
+
 /// A site the UAV could land on: how many of the remaining targets lie before it, where it is,
 /// and the ticks the UAV is expected to take to it (flight plus the estimate per target).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,6 +61,10 @@ impl OnlinePlanner {
         let mut best: Option<(f64, Option<SiteOption>)> = None;
         let nearer = options[..options.len() - 1].iter().map(|&o| (Some(o), o));
         for (choice, o) in std::iter::once((None, current)).chain(nearer) {
+            // An option that cannot beat the furthest by the gain needs no cut.
+            if far.is_some_and(|f| self.lower_bound(o, end) > f - gain + PRUNE_SLACK_S) {
+                continue;
+            }
             let Some(t) = self.predicted(o, end) else {
                 continue;
             };
@@ -127,6 +135,36 @@ impl OnlinePlanner {
             })
             .sum();
         Some(land + refuel * plan.segments.len() as f64 + rest)
+    }
+
+    /// s, at most what [`Self::predicted`] gives for `o` (when it gives anything), without a cut:
+    /// the landing at the site, then the UAV's flight and processing to `end` alone, and a
+    /// refuel for each tank that flight and the cut's budgets need at the fewest.
+    fn lower_bound(&self, o: SiteOption, (last, end): (usize, Point2<f64>)) -> f64 {
+        let land = o.uav_ticks.max(self.ugv_arrival(o.point)) as f64 * self.ticks.dt;
+        if (o.point - end).norm() <= crate::ticks::SNAP_M {
+            return land;
+        }
+        let uav = &self.params.uav;
+        let mut length = 0.0;
+        let mut from = o.point;
+        for i in o.before..last {
+            let to = self.cursor.target_pos(i);
+            length += (to - from).norm();
+            from = to;
+        }
+        length += (end - from).norm();
+        let targets = last.saturating_sub(o.before) as f64;
+        let mean = self.learner.mean();
+        let work = targets * mean / uav.fuel_per_metre;
+        let budget = cap_budget(
+            &self.params,
+            vec![mean * self.params.planner.tether_margin()],
+        )[0];
+        let tanks =
+            (length + targets * budget / uav.fuel_per_metre) / (uav.range_m() * (1.0 + 1e-9));
+        let segments = tanks.ceil().max(1.0);
+        land + uav.refuel_time * segments + (length + work) / uav.speed
     }
 
     /// The UGV's heading on reaching `site` from where it last reported: facing along its drive
