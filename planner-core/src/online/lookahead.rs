@@ -13,7 +13,7 @@ use nalgebra::Point2;
 
 use super::OnlinePlanner;
 use crate::geometry::Pose;
-use crate::policy::{cap_budget, hop_limit};
+use crate::policy::hop_limit;
 use crate::segment::segment_to;
 
 /// Tanks of budgeted tour past the furthest site the comparison looks: a few segments, enough
@@ -106,7 +106,7 @@ impl OnlinePlanner {
     /// refuel at every landing before `end`. `None` when no cut reaches `end` from the site.
     fn predicted(&self, o: SiteOption, (last, end): (usize, Point2<f64>)) -> Option<f64> {
         let refuel = self.params.uav.refuel_time;
-        let land = o.uav_ticks.max(self.ugv_arrival(o.point)) as f64 * self.ticks.dt;
+        let land = self.landing_s(o);
         if (o.point - end).norm() <= crate::ticks::SNAP_M {
             return Some(land);
         }
@@ -117,11 +117,7 @@ impl OnlinePlanner {
             .copied()
             .collect();
         let mean = self.learner.mean();
-        let mut budget = vec![0.0; self.params.targets.len()];
-        for &t in &order {
-            budget[t] = mean * self.params.planner.tether_margin();
-        }
-        let budget = cap_budget(&self.params, budget);
+        let budget = self.cut_budget(&order);
         let start = Pose::new(o.point, self.ugv_heading_at(o.point));
         let limit = hop_limit(self.policy, self.ticks.dt);
         let plan = segment_to(&self.params, start, &order, end, &budget, limit).ok()?;
@@ -141,7 +137,7 @@ impl OnlinePlanner {
     /// the landing at the site, then the UAV's flight and processing to `end` alone, and a
     /// refuel for each tank that flight and the cut's budgets need at the fewest.
     fn lower_bound(&self, o: SiteOption, (last, end): (usize, Point2<f64>)) -> f64 {
-        let land = o.uav_ticks.max(self.ugv_arrival(o.point)) as f64 * self.ticks.dt;
+        let land = self.landing_s(o);
         if (o.point - end).norm() <= crate::ticks::SNAP_M {
             return land;
         }
@@ -157,14 +153,17 @@ impl OnlinePlanner {
         let targets = last.saturating_sub(o.before) as f64;
         let mean = self.learner.mean();
         let work = targets * mean / uav.fuel_per_metre;
-        let budget = cap_budget(
-            &self.params,
-            vec![mean * self.params.planner.tether_margin()],
-        )[0];
+        let budget = self.target_budget();
         let tanks =
             (length + targets * budget / uav.fuel_per_metre) / (uav.range_m() * (1.0 + 1e-9));
         let segments = tanks.ceil().max(1.0);
         land + uav.refuel_time * segments + (length + work) / uav.speed
+    }
+
+    /// s until both vehicles are at the option's site: the later of the UAV's expected and the
+    /// UGV's worst-case arrival.
+    fn landing_s(&self, o: SiteOption) -> f64 {
+        o.uav_ticks.max(self.ugv_arrival(o.point)) as f64 * self.ticks.dt
     }
 
     /// The UGV's heading on reaching `site` from where it last reported: facing along its drive

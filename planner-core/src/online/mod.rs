@@ -595,7 +595,8 @@ impl OnlinePlanner {
             ugv <= budget && ugv <= uav.saturating_add(patience)
         };
         // Expected ticks: the estimate, not the multiple budgeted for safety, per target.
-        let spare = work - self.ticks.covering_fuel(self.learner.mean());
+        let per_target = self.ticks.covering_fuel(self.learner.mean());
+        let spare = work - per_target;
         let options: Vec<SiteOption> = self
             .cursor
             .ahead_per_leg(x, budget, work, &fits)
@@ -610,7 +611,7 @@ impl OnlinePlanner {
         let current = SiteOption {
             before: a0,
             point: self.cursor.site,
-            uav_ticks: self.cursor.path_ticks_to(x, self.cursor.site) + a0 as i64 * (work - spare),
+            uav_ticks: self.cursor.path_ticks_to(x, self.cursor.site) + a0 as i64 * per_target,
         };
         let Some(o) = self.choose_site(current, &options) else {
             return;
@@ -656,18 +657,31 @@ impl OnlinePlanner {
         true
     }
 
+    /// Fuel units a `tether` cut budgets for one target: the estimate times the margin, capped
+    /// as Phase 1's budgets are.
+    fn target_budget(&self) -> f64 {
+        let expected = self.learner.mean() * self.params.planner.tether_margin();
+        cap_budget(&self.params, vec![expected])[0]
+    }
+
+    /// The budgets (scenario order) of a `tether` cut of `order`: [`Self::target_budget`] for
+    /// each of its targets, nothing for the others.
+    fn cut_budget(&self, order: &[usize]) -> Vec<f64> {
+        let mut budget = vec![0.0; self.params.targets.len()];
+        let b = self.target_budget();
+        for &t in order {
+            budget[t] = b;
+        }
+        budget
+    }
+
     /// `tether`: cuts the remaining tour afresh from `x` (where the UAV sits on the UGV), with
     /// every remaining target budgeted at the current cost estimate, and plans on from that
     /// cut. Keeps the old plan when no cut exists from here (the string model's Case 5 still
     /// moves the site back if need be).
     fn recut(&mut self, x: Point2<f64>) {
         let order: Vec<usize> = self.cursor.remaining.iter().copied().collect();
-        let expected = self.learner.mean() * self.params.planner.tether_margin();
-        let mut budget = vec![0.0; self.params.targets.len()];
-        for &t in &order {
-            budget[t] = expected;
-        }
-        let budget = cap_budget(&self.params, budget);
+        let budget = self.cut_budget(&order);
         let start = Pose::new(x, self.link.ugv().pose.heading);
         let limit = hop_limit(self.policy, self.ticks.dt);
         if let Ok(plan) = segment_from(&self.params, start, &order, &budget, limit) {
