@@ -21,7 +21,7 @@ use crate::world::World;
 use planner_core::online::UavAction;
 use protocol::links::WorldLinks;
 use protocol::wire::{FromUav, FromUgv, Mode, SpecMsg, ToUav, ToUgv, spec_hash};
-use protocol::{Role, UavCommand, UgvCommand};
+use protocol::{MissionSpec, Role, UavCommand, UgvCommand};
 use std::collections::VecDeque;
 
 /// What the world hands out for its shell to send or say.
@@ -92,11 +92,31 @@ impl Silence {
     }
 }
 
+/// Real time: ticks a command may be late without the agent counting as at fault: the radio's
+/// declared bound, rounded up to ticks, plus two (the tick it answers and one of scheduling).
+fn late_ticks(max_delay: f64, dt: f64) -> u64 {
+    planner_core::ticks_covering(max_delay, dt) + 2
+}
+
+/// What the agents plan with. In real time the world applies a command when it arrives and
+/// keeps the vehicle's last one until then, so a late take-off, abandon or landing costs the
+/// UAV the fuel of the ticks it was late; the agents are told a reserve raised by that much
+/// ([`late_ticks`] of airborne burn), so the string model's zero-slack decisions survive it.
+/// The log keeps the scenario's own reserve: the world judges fuel, not plans.
+fn agents_spec(world: &World, mode: Mode, dt: f64) -> MissionSpec {
+    let mut spec = world.spec();
+    if mode == Mode::Realtime {
+        let ticks = late_ticks(spec.comms.max_delay, dt) as f64;
+        spec.uav.reserve += ticks * dt * spec.uav.burn_rate();
+    }
+    spec
+}
+
 impl WorldDriver {
     /// The world of `scenario`, run in `mode`.
     pub fn new(scenario: &Scenario, mode: Mode) -> Self {
         let world = World::new(scenario);
-        let spec = world.spec();
+        let spec = agents_spec(&world, mode, scenario.sim.dt);
         let spec = SpecMsg {
             spec_hash: spec_hash(&spec),
             spec,
@@ -166,7 +186,7 @@ impl WorldDriver {
     /// flown on a command that has not arrived would leave its tank empty.
     pub fn set_silence_floor(&mut self, floor: f64) {
         let dt = self.world.clock().dt;
-        let grace = planner_core::ticks_covering(self.spec.spec.comms.max_delay, dt) + 2;
+        let grace = late_ticks(self.spec.spec.comms.max_delay, dt);
         let floor = planner_core::ticks_covering(floor, dt);
         self.silence = Some(Silence { grace, floor });
     }
@@ -335,6 +355,14 @@ impl WorldDriver {
         self.done || (self.got_uav && self.got_ugv)
     }
 
+    /// Real time: whether this tick must wait for the UAV's command: flown without it, the tick
+    /// would leave the tank empty, so [`WorldDriver::step`] would land the UAV on its failsafe.
+    /// The shell holds the clock for it (up to its silence floor of wall time, 1 s)
+    /// rather than end a mission on one late frame: a loaded host's hiccup is not a fault.
+    pub fn holds_for_uav(&self) -> bool {
+        self.silence.is_some() && !self.done && !self.got_uav && self.world.uav_would_run_dry()
+    }
+
     /// Whether the UAV is in the air (at the start of the tick being gathered).
     pub fn uav_airborne(&self) -> bool {
         self.world.uav_airborne()
@@ -481,7 +509,7 @@ impl WorldDriver {
             Some((
                 Role::Uav,
                 format!(
-                    "the uav-agent's command for this tick had not arrived ({} ticks without one) and one more tick in the air would have left the UAV's tank empty",
+                    "the uav-agent's command for this tick had not arrived ({} ticks without one, the tick held for it up to the silence floor) and one more tick in the air would have left the UAV's tank empty",
                     self.missed[0]
                 ),
             ))
@@ -618,6 +646,44 @@ mod tests {
             e,
             Event::MissionEnd { reason, .. } if reason.contains("fuel depletion")
         )));
+    }
+
+    #[test]
+    fn only_a_tick_that_would_empty_the_tank_waits_for_the_uav_command() {
+        let (mut d, mut sink) = realtime();
+        d.set_silence_floor(1e6);
+        run(&mut d, &mut sink, 10_000, 498);
+        d.tick_due(&mut sink);
+        assert!(!d.holds_for_uav(), "two ticks of fuel left");
+        fly(&mut d, Point2::new(1000.0, 25.0));
+        ugv_still(&mut d);
+        d.step(&mut sink);
+        d.tick_due(&mut sink);
+        assert!(d.holds_for_uav(), "one tick of fuel left, no command");
+        fly(&mut d, Point2::new(1000.0, 25.0));
+        assert!(!d.holds_for_uav(), "its command arrived");
+        let s = Scenario::from_toml_str(crate::scenario::tests::EXAMPLE, "s.toml").unwrap();
+        let lockstep = WorldDriver::new(&s, Mode::Lockstep);
+        assert!(
+            !lockstep.holds_for_uav(),
+            "lockstep waits for every command anyway"
+        );
+    }
+
+    #[test]
+    fn in_real_time_the_agents_keep_fuel_for_commands_late_by_the_radio_bound() {
+        let s = Scenario::from_toml_str(crate::scenario::tests::EXAMPLE, "s.toml").unwrap();
+        let lockstep = WorldDriver::new(&s, Mode::Lockstep).spec().spec.clone();
+        let realtime = WorldDriver::new(&s, Mode::Realtime).spec().spec.clone();
+        assert_eq!(
+            lockstep,
+            World::new(&s).spec(),
+            "lockstep plans the scenario as it is"
+        );
+        let ticks = planner_core::ticks_covering(s.params.comms.max_delay, s.sim.dt) + 2;
+        let burn = ticks as f64 * s.sim.dt * lockstep.uav.burn_rate();
+        assert!(burn > 0.0);
+        assert!((realtime.uav.reserve - lockstep.uav.reserve - burn).abs() < 1e-12);
     }
 
     #[test]

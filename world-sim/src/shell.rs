@@ -240,7 +240,8 @@ impl WorldIo {
     }
 
     /// Gathers the tick's commands until the driver has what it waits for or, in real time,
-    /// until `deadline`.
+    /// until `deadline`; past it, a tick that would empty the UAV's tank on a missing command
+    /// is held for that command, up to [`SILENCE_FLOOR`].
     async fn gather(
         &mut self,
         driver: &mut WorldDriver,
@@ -249,10 +250,12 @@ impl WorldIo {
         sink: &mut dyn EventSink,
     ) -> Result<(), u8> {
         // Without a deadline the sleep branch is disabled; `until` is only its placeholder.
-        let until = deadline.unwrap_or_else(Instant::now);
+        let mut until = deadline.unwrap_or_else(Instant::now);
+        let mut held = false;
         // Lockstep waits for every command, but not for ever.
         let give_up = Instant::now() + stall;
-        while !driver.ready() {
+        // A held tick waits for the UAV's command only, not for the UGV's.
+        while !driver.ready() && (!held || driver.holds_for_uav()) {
             let (uav, ugv) = (self.peers.bound(Role::Uav), self.peers.bound(Role::Ugv));
             tokio::select! {
                 Some((h, m)) = self.uav_cmds.recv(uav) => driver.command_from_uav(h.tick, m),
@@ -274,7 +277,13 @@ impl WorldIo {
                         driver.process_lost(r, sink);
                     }
                 }
-                _ = tokio::time::sleep_until(until.into()), if deadline.is_some() => break,
+                _ = tokio::time::sleep_until(until.into()), if deadline.is_some() => {
+                    if held || !driver.holds_for_uav() {
+                        break;
+                    }
+                    held = true;
+                    until = Instant::now() + SILENCE_FLOOR;
+                }
                 _ = tokio::time::sleep_until(give_up.into()), if deadline.is_none() => {
                     driver.stalled(stall.as_secs_f64(), sink);
                 }
