@@ -243,8 +243,8 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     )?;
     world_sim::policy_args::refuse_oracle(&scenario).map_err(CliError::Input)?;
     // What `sim` refuses (no plan, a mission the online planner cannot fly safely) is refused
-    // here too, before any process starts: the same drivers, built once in-process.
-    crate::engine::Lockstep::new(&scenario, &mut world_sim::NullSink)
+    // here too, before any process starts: the agents' spec in this mode, planned in-process.
+    crate::engine::agents_accept(&scenario, args.mode)
         .map_err(|e| CliError::Input(format!("{}: {e}", args.scenario.display())))?;
     // --rtf and --join-timeout are range-checked by their flags' parsers.
     let script = parse_script(args)?;

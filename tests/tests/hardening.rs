@@ -147,6 +147,32 @@ fn run_refuses_before_spawning_what_sim_refuses() {
 }
 
 #[test]
+fn run_refuses_a_realtime_mission_its_agents_could_not_plan_saying_why() {
+    // 12 s of radio delay fits the paper UAV's 25 s tank in lockstep; in real time the agents
+    // also keep 12.1 s of burn for late commands, which leaves too little for a quarter turn.
+    let paper = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
+    let p = write(
+        "delay-12.toml",
+        &format!("{paper}\n[comms]\nmax_delay = 12.0\n"),
+    );
+    let plan = tether!(&["plan", p.to_str().unwrap()]);
+    assert_eq!(plan.status.code(), Some(0), "{}", stderr(&plan));
+    let run = tether!(&["run", p.to_str().unwrap(), "--mode", "realtime"]);
+    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
+    let e = stderr(&run);
+    assert!(e.contains("delay-12.toml: "), "{e}");
+    assert!(e.contains("quarter turn"), "{e}");
+    assert!(
+        e.contains("uav.reserve = 24.20, the scenario's 0.00 plus 24.20 fuel units"),
+        "{e}"
+    );
+    assert!(
+        !e.contains("uav-agent"),
+        "refused before any process started: {e}"
+    );
+}
+
+#[test]
 fn points_with_a_third_coordinate_are_refused() {
     let p = write(
         "depot-3d.toml",
