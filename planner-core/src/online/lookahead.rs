@@ -81,11 +81,10 @@ impl OnlinePlanner {
 
     /// The common point the options are compared at: the first remaining target at least
     /// [`LOOKAHEAD_TANKS`] of budgeted tour past `point` (which lies before remaining[`before`])
-    /// or [`LOOKAHEAD_TARGETS`] targets on, or the depot. Returns how many remaining targets lie before it, and the point.
+    /// or [`LOOKAHEAD_TARGETS`] targets on, or the depot. Returns how many remaining targets lie
+    /// before it, and the point.
     fn horizon(&self, before: usize, point: Point2<f64>) -> (usize, Point2<f64>) {
-        let planner = &self.params.planner;
-        let per_target =
-            self.learner.mean() * planner.tether_margin() / self.params.uav.fuel_per_metre;
+        let per_target = self.target_budget() / self.params.uav.fuel_per_metre;
         let reach = LOOKAHEAD_TANKS * self.params.uav.range_m();
         let (mut from, mut flown) = (point, 0.0);
         for i in before..self.cursor.remaining.len() {
@@ -116,18 +115,16 @@ impl OnlinePlanner {
             .range(o.before..last)
             .copied()
             .collect();
-        let mean = self.learner.mean();
         let budget = self.cut_budget(&order);
         let start = Pose::new(o.point, self.ugv_heading_at(o.point));
         let limit = hop_limit(self.policy, self.ticks.dt);
         let plan = segment_to(&self.params, start, &order, end, &budget, limit).ok()?;
-        let uav = &self.params.uav;
         let rest: f64 = plan
             .segments
             .iter()
             .map(|s| {
-                let work = s.targets.len() as f64 * mean / uav.fuel_per_metre;
-                ((s.length + work) / uav.speed).max(s.ugv_time)
+                self.expected_uav_s(s.length, s.targets.len())
+                    .max(s.ugv_time)
             })
             .sum();
         Some(land + refuel * plan.segments.len() as f64 + rest)
@@ -150,14 +147,20 @@ impl OnlinePlanner {
             from = to;
         }
         length += (end - from).norm();
-        let targets = last.saturating_sub(o.before) as f64;
-        let mean = self.learner.mean();
-        let work = targets * mean / uav.fuel_per_metre;
+        let targets = last.saturating_sub(o.before);
         let budget = self.target_budget();
-        let tanks =
-            (length + targets * budget / uav.fuel_per_metre) / (uav.range_m() * (1.0 + 1e-9));
+        let tanks = (length + targets as f64 * budget / uav.fuel_per_metre)
+            / (uav.range_m() * (1.0 + 1e-9));
         let segments = tanks.ceil().max(1.0);
-        land + uav.refuel_time * segments + (length + work) / uav.speed
+        land + uav.refuel_time * segments + self.expected_uav_s(length, targets)
+    }
+
+    /// s the UAV is expected to take over `length_m` of path with `targets` to process on it:
+    /// its flight and the current estimate per target.
+    fn expected_uav_s(&self, length_m: f64, targets: usize) -> f64 {
+        let uav = &self.params.uav;
+        let work = targets as f64 * self.learner.mean() / uav.fuel_per_metre;
+        (length_m + work) / uav.speed
     }
 
     /// s until both vehicles are at the option's site: the later of the UAV's expected and the
