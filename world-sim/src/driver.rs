@@ -505,7 +505,7 @@ impl WorldDriver {
             }
         }
         let roles = [Role::Uav, Role::Ugv];
-        let reason = if !self.got_uav && self.world.uav_would_run_dry() {
+        let reason = if self.holds_for_uav() {
             Some((
                 Role::Uav,
                 format!(
