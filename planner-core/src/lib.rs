@@ -39,8 +39,8 @@ pub use plan::{Plan, Segment};
 pub use policy::{PlannerParams, Policy};
 pub use rng::SplitMix64;
 pub use segment::{
-    CutRule, HopLimit, Objective, PlanError, SegmentOptions, plan_mission, plan_mission_budgeted,
-    segment_from, segment_to, segment_tour, segment_tour_budgeted, segment_tour_limited, tsp_order,
+    HopLimit, PlanError, SegmentOptions, plan_mission, plan_mission_budgeted, segment_from,
+    segment_to, segment_tour, segment_tour_budgeted, segment_tour_limited, tsp_order,
 };
 pub use tick_grid::ticks_covering;
 pub use ugv_time::{UgvMotion, ugv_motion, ugv_time_to_go};

@@ -13,9 +13,7 @@ pub use crate::planner_params::{
     PlannerParams, Policy, PolicyError, TETHER_EXTEND, TETHER_MARGIN, TETHER_PATIENCE_SHARE,
     TETHER_SHORTEN, UnknownPolicy,
 };
-use crate::segment::{
-    CutRule, HopLimit, Objective, PlanError, SegmentOptions, segment_tour_limited, tsp_order,
-};
+use crate::segment::{HopLimit, PlanError, SegmentOptions, segment_tour_limited, tsp_order};
 
 /// `tether` re-cuts the tour ahead when its cost estimate moved by more than this share since
 /// the last cut (or the site left the plan).
@@ -109,7 +107,8 @@ pub fn phase1_plan_on(
             &solved
         }
     };
-    let cut = segment_tour_limited(params, order, &budget, cut_rule(params, dt))?;
+    let limit = hop_limit(params.planner.policy, dt);
+    let cut = segment_tour_limited(params, order, &budget, limit)?;
     let (Policy::Clairvoyant, Some(oracle)) = (params.planner.policy, oracle) else {
         return Ok(cut);
     };
@@ -127,27 +126,16 @@ pub fn phase1_plan_on(
         .unwrap_or(cut))
 }
 
-/// How the mission's policy cuts a tour at `dt` s per tick. `tether` plans only hops its
-/// take-off check lets it fly, so its sites are not moved back at take-off (on a slow UGV every
-/// hop sits at the paper's bound, and about a third of the take-offs moved their site back,
-/// often past a target: docs/policies.md, rule 6), and minimises the expected mission time, not
-/// the number of segments (rule 8); the other policies keep the paper's cut.
-pub fn cut_rule(params: &MissionParams, dt: f64) -> CutRule {
-    match params.planner.policy {
-        Policy::Tether => CutRule {
-            limit: HopLimit::TakeOff { dt },
-            objective: Objective::Time {
-                expected_share: expected_share(params.planner.tether_margin()),
-            },
-        },
-        _ => CutRule::PAPER,
+/// The bound `policy`'s cuts hold each UGV hop to at `dt` s per tick: `tether` plans only hops
+/// its take-off check lets it fly, so its sites are not moved back at take-off (on a slow UGV
+/// every hop sits at the paper's bound, and about a third of the take-offs moved their site
+/// back, often past a target: docs/policies.md, rule 6); the other policies keep the paper's
+/// cut.
+pub fn hop_limit(policy: Policy, dt: f64) -> HopLimit {
+    match policy {
+        Policy::Tether => HopLimit::TakeOff { dt },
+        _ => HopLimit::Endurance,
     }
-}
-
-/// The share of a `tether` budget a target is expected to burn: 1 / the margin (the whole
-/// budget when there is no margin to take off).
-fn expected_share(margin: f64) -> f64 {
-    if margin > 0.0 { 1.0 / margin } else { 1.0 }
 }
 
 /// Caps every budget at [`MAX_BUDGET_SHARE`] of the usable tank (negative or NaN read as 0).

@@ -108,35 +108,6 @@ pub enum HopLimit {
     TakeOff { dt: f64 },
 }
 
-/// What a cut minimises among the cuts its [`HopLimit`] allows.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Objective {
-    /// The paper's: the fewest segments, ties broken by the shorter total UGV drive.
-    FewestSegments,
-    /// The expected mission time: each segment the longer of the UAV's flight plus its
-    /// targets' expected processing and the UGV's hop, plus a refuel at each landing, ties
-    /// broken by fewer segments. `expected_share` is the share of each target's budget it is
-    /// expected to burn (1 / the margin the budgets carry): where the UGV is slow, the fewest
-    /// segments can mean hops on which the UAV hovers for the UGV longer than another landing
-    /// would have taken.
-    Time { expected_share: f64 },
-}
-
-/// How a cut is made: the bound on its hops and what it minimises.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CutRule {
-    pub limit: HopLimit,
-    pub objective: Objective,
-}
-
-impl CutRule {
-    /// The paper's Phase 1 cut.
-    pub const PAPER: CutRule = CutRule {
-        limit: HopLimit::Endurance,
-        objective: Objective::FewestSegments,
-    };
-}
-
 /// Phase 1 end to end: TSP over depot and targets, then segmentation.
 pub fn plan_mission(params: &MissionParams, options: SegmentOptions) -> Result<Plan, PlanError> {
     plan_mission_budgeted(params, options, &[])
@@ -182,51 +153,51 @@ pub fn segment_tour_budgeted(
     order: &[usize],
     budget: &[f64],
 ) -> Result<Plan, PlanError> {
-    segment_tour_limited(params, order, budget, CutRule::PAPER)
+    segment_tour_limited(params, order, budget, HopLimit::Endurance)
 }
 
-/// As [`segment_tour_budgeted`], by `rule`: every hop within its limit where a cut exists, else
-/// within the paper's limit (the take-off check then moves a site back, as for any policy).
+/// As [`segment_tour_budgeted`], every hop within `limit` where a cut exists, else within the
+/// paper's limit (the take-off check then moves a site back, as for any policy).
 pub fn segment_tour_limited(
     params: &MissionParams,
     order: &[usize],
     budget: &[f64],
-    rule: CutRule,
+    limit: HopLimit,
 ) -> Result<Plan, PlanError> {
     params.check()?;
     let forward = TourPath::new(params.depot, &params.targets, order);
     let backward = forward.reversed();
     let start = Pose::new(params.depot, params.ugv.heading);
-    let a = cut_within(params, &forward, start, budget, rule);
-    let b = cut_within(params, &backward, start, budget, rule);
+    let a = cut_within(params, &forward, start, budget, limit);
+    let b = cut_within(params, &backward, start, budget, limit);
     match (a, b) {
-        (Ok(a), Ok(b)) => Ok(if fewer_segments(&b, &a) { b } else { a }),
+        (Ok(a), Ok(b)) => {
+            let key = |p: &Plan| (p.segments.len(), p.ugv_length);
+            Ok(
+                if key(&b).0 < key(&a).0 || (key(&b).0 == key(&a).0 && key(&b).1 < key(&a).1) {
+                    b
+                } else {
+                    a
+                },
+            )
+        }
         (Ok(a), Err(_)) => Ok(a),
         (Err(_), Ok(b)) => Ok(b),
         (Err(e), Err(_)) => Err(e),
     }
 }
 
-/// Whether cut `b` has fewer segments than `a`, or as many and a shorter UGV drive. The tour's
-/// direction is chosen so by every objective: by expected time, the tuning grid of
-/// docs/policies.md flew worse (the direction is chosen once, before any cost is seen).
-fn fewer_segments(b: &Plan, a: &Plan) -> bool {
-    let key = |p: &Plan| (p.segments.len(), p.ugv_length);
-    let (ka, kb) = (key(a), key(b));
-    kb.0 < ka.0 || (kb.0 == ka.0 && kb.1 < ka.1)
-}
-
 /// Mid-mission: cuts what is left, `start -> order -> depot`, for a UGV at `start` (its
-/// heading) with a full tank, by `rule` as [`segment_tour_limited`]. Only this direction: the
-/// UAV is where it is.
+/// heading) with a full tank, within `limit` as [`segment_tour_limited`]. Only this direction:
+/// the UAV is where it is.
 pub fn segment_from(
     params: &MissionParams,
     start: Pose,
     order: &[usize],
     budget: &[f64],
-    rule: CutRule,
+    limit: HopLimit,
 ) -> Result<Plan, PlanError> {
-    segment_to(params, start, order, params.depot, budget, rule)
+    segment_to(params, start, order, params.depot, budget, limit)
 }
 
 /// As [`segment_from`], the path `start -> order -> end` ending (and its last site) at `end`
@@ -238,30 +209,24 @@ pub fn segment_to(
     order: &[usize],
     end: Point2<f64>,
     budget: &[f64],
-    rule: CutRule,
+    limit: HopLimit,
 ) -> Result<Plan, PlanError> {
     params.check()?;
     let path = TourPath::open(start.position, &params.targets, order, end);
-    cut_within(params, &path, start, budget, rule)
+    cut_within(params, &path, start, budget, limit)
 }
 
-/// The cut by `rule`, or within the paper's limit when none meets the rule's.
+/// The cut within `limit`, or within the paper's when none meets `limit`.
 fn cut_within(
     params: &MissionParams,
     path: &TourPath,
     start: Pose,
     budget: &[f64],
-    rule: CutRule,
+    limit: HopLimit,
 ) -> Result<Plan, PlanError> {
-    cut(params, path, start, budget, rule).or_else(|e| match rule.limit {
+    cut(params, path, start, budget, limit).or_else(|e| match limit {
         HopLimit::Endurance => Err(e),
-        HopLimit::TakeOff { .. } => {
-            let paper_limit = CutRule {
-                limit: HopLimit::Endurance,
-                ..rule
-            };
-            cut(params, path, start, budget, paper_limit)
-        }
+        HopLimit::TakeOff { .. } => cut(params, path, start, budget, HopLimit::Endurance),
     })
 }
 
@@ -283,8 +248,6 @@ struct Candidate {
 #[derive(Debug, Clone, Copy)]
 struct Label {
     segments: usize,
-    /// s, expected, as [`Objective::Time`] counts it (0 under the paper's objective).
-    time: f64,
     ugv_length: f64,
     heading: f64,
     pred: usize,
@@ -338,24 +301,8 @@ fn budget_prefix(params: &MissionParams, path: &TourPath, budget: &[f64]) -> Vec
     out
 }
 
-/// s within which two expected times count as equal (float rounding only).
-const TIME_TOL_S: f64 = 1e-9;
-
-impl Label {
-    /// Whether this way to a candidate is better than `other` by `objective`.
-    fn beats(&self, other: &Label, objective: Objective) -> bool {
-        match objective {
-            Objective::FewestSegments => {
-                self.segments < other.segments
-                    || (self.segments == other.segments
-                        && self.ugv_length < other.ugv_length - 1e-9)
-            }
-            Objective::Time { .. } => {
-                self.time < other.time - TIME_TOL_S
-                    || (self.time <= other.time + TIME_TOL_S && self.segments < other.segments)
-            }
-        }
-    }
+fn better(a: &Label, b: &Label) -> bool {
+    a.segments < b.segments || (a.segments == b.segments && a.ugv_length < b.ugv_length - 1e-9)
 }
 
 fn cut(
@@ -363,7 +310,7 @@ fn cut(
     path: &TourPath,
     start: Pose,
     budget: &[f64],
-    rule: CutRule,
+    limit: HopLimit,
 ) -> Result<Plan, PlanError> {
     let range = params.uav.range_m();
     let endurance = params.uav.endurance_s();
@@ -385,13 +332,11 @@ fn cut(
     let mut labels: Vec<Option<Label>> = vec![None; cands.len()];
     labels[0] = Some(Label {
         segments: 0,
-        time: 0.0,
         ugv_length: 0.0,
         heading: start.heading,
         pred: usize::MAX,
     });
-    let timing = Timing::new(params, rule.objective);
-    let take_off = match rule.limit {
+    let take_off = match limit {
         HopLimit::Endurance => None,
         HopLimit::TakeOff { dt } => Some(TakeOff::new(params, dt)),
     };
@@ -406,10 +351,10 @@ fn cut(
         let mut best: Option<Label> = None;
         for i in window_start..j {
             let Some(li) = labels[i] else { continue };
-            let ci = cands[i];
-            if best.is_some_and(|b| cannot_beat(&li, &b, timing, &ci, &cj)) {
-                continue;
+            if best.is_some_and(|b| li.segments + 1 > b.segments) {
+                continue; // cannot beat a label with fewer segments
             }
+            let ci = cands[i];
             if ci.arc >= cj.arc && ci.first_vertex >= cj.first_vertex {
                 continue; // same place: a zero-length segment helps nothing
             }
@@ -425,12 +370,11 @@ fn cut(
             }
             let cand = Label {
                 segments: li.segments + 1,
-                time: timing.map_or(0.0, |t| li.time + t.segment_s(&ci, &cj, m.time)),
                 ugv_length: li.ugv_length + m.distance,
                 heading: m.final_heading,
                 pred: i,
             };
-            if best.as_ref().is_none_or(|b| cand.beats(b, rule.objective)) {
+            if best.as_ref().is_none_or(|b| better(&cand, b)) {
                 best = Some(cand);
             }
         }
@@ -449,57 +393,6 @@ fn cut(
         }
     })?;
     Ok(build_plan(params, path, &cands, &chain, start.heading))
-}
-
-/// What [`Objective::Time`] counts of a segment.
-#[derive(Debug, Clone, Copy)]
-struct Timing {
-    /// m/s, the UAV's.
-    speed: f64,
-    refuel_s: f64,
-    expected_share: f64,
-}
-
-impl Timing {
-    fn new(params: &MissionParams, objective: Objective) -> Option<Timing> {
-        match objective {
-            Objective::FewestSegments => None,
-            Objective::Time { expected_share } => Some(Timing {
-                speed: params.uav.speed,
-                refuel_s: params.uav.refuel_time,
-                expected_share,
-            }),
-        }
-    }
-
-    /// s the UAV is expected to take from `a` to `b`: the flight, and each target's budget
-    /// (metres of range, flown at the UAV's speed's burn) times the share it is expected to burn.
-    fn uav_s(&self, a: &Candidate, b: &Candidate) -> f64 {
-        let work_m = (b.reach - b.arc) - (a.reach - a.arc);
-        (b.arc - a.arc + work_m * self.expected_share) / self.speed
-    }
-
-    /// s the segment `a -> b` is expected to add: the longer of the UAV's time and the UGV's
-    /// `ugv_s`, then a refuel.
-    fn segment_s(&self, a: &Candidate, b: &Candidate, ugv_s: f64) -> f64 {
-        self.uav_s(a, b).max(ugv_s) + self.refuel_s
-    }
-}
-
-/// Whether a segment from `from` (reached as `li`) to `to` cannot beat `best` there, whatever
-/// the UGV's hop takes: one more segment than `best` has, or, by time, more than `best` even if
-/// the UGV never binds.
-fn cannot_beat(
-    li: &Label,
-    best: &Label,
-    timing: Option<Timing>,
-    from: &Candidate,
-    to: &Candidate,
-) -> bool {
-    match timing {
-        None => li.segments + 1 > best.segments,
-        Some(t) => li.time + t.uav_s(from, to) + t.refuel_s > best.time + TIME_TOL_S,
-    }
 }
 
 /// The candidates of the best labelled way to the last one, from the first, or `None` when the
@@ -649,7 +542,7 @@ mod tests {
             Point2::new(45.0, 45.0),
         ]);
         let start = Pose::new(Point2::new(10.0, 5.0), 0.0);
-        let plan = segment_from(&p, start, &[1, 2], &[3.0, 3.0, 3.0], CutRule::PAPER).unwrap();
+        let plan = segment_from(&p, start, &[1, 2], &[3.0, 3.0, 3.0], HopLimit::Endurance).unwrap();
         assert_eq!(plan.order, vec![1, 2]);
         assert_eq!(plan.segments[0].start, start.position);
         assert_eq!(plan.segments.last().unwrap().end, p.depot);
@@ -697,12 +590,8 @@ mod tests {
             }
             failing
         };
-        let paper = segment_tour_limited(&p, &order, &[], CutRule::PAPER).unwrap();
-        let rule = CutRule {
-            limit: HopLimit::TakeOff { dt },
-            objective: Objective::FewestSegments,
-        };
-        let online = segment_tour_limited(&p, &order, &[], rule).unwrap();
+        let paper = segment_tour_limited(&p, &order, &[], HopLimit::Endurance).unwrap();
+        let online = segment_tour_limited(&p, &order, &[], HopLimit::TakeOff { dt }).unwrap();
         assert!(
             failing_hops(&paper) > 0,
             "the paper's cut meets the check anyway"
@@ -710,55 +599,5 @@ mod tests {
         assert_eq!(failing_hops(&online), 0);
         assert!(online.segments.len() >= paper.segments.len());
         validate_plan(&p, &online).unwrap();
-    }
-
-    /// s, a plan's expected time as [`Objective::Time`] counts it.
-    fn expected_s(p: &MissionParams, plan: &Plan, budget: &[f64], share: f64) -> f64 {
-        let u = &p.uav;
-        let segment = |s: &Segment| {
-            let work_m: f64 = s
-                .targets
-                .iter()
-                .map(|&t| budget[t] / u.fuel_per_metre)
-                .sum();
-            ((s.length + work_m * share) / u.speed).max(s.ugv_time) + u.refuel_time
-        };
-        plan.segments.iter().map(segment).sum()
-    }
-
-    #[test]
-    fn a_timed_cut_lands_more_often_where_that_saves_waiting_for_a_slow_ugv() {
-        let targets: Vec<Point2<f64>> = (0..40u32)
-            .map(|i| Point2::new((i * 37 % 50) as f64 + 0.5, (i * 23 % 50) as f64 + 0.5))
-            .collect();
-        let mut p = paper_like(targets);
-        p.ugv.speed = 0.6;
-        let order = tsp_order(&p, SegmentOptions::default());
-        let budget = vec![3.0; p.targets.len()];
-        let share = 1.0 / 1.3;
-        let limit = HopLimit::TakeOff { dt: 0.1 };
-        let by = |p: &MissionParams, objective| {
-            let rule = CutRule { limit, objective };
-            segment_tour_limited(p, &order, &budget, rule).unwrap()
-        };
-        let timing = Objective::Time {
-            expected_share: share,
-        };
-        let fewest = by(&p, Objective::FewestSegments);
-        let timed = by(&p, timing);
-        validate_plan(&p, &timed).unwrap();
-        let (f, t) = (
-            expected_s(&p, &fewest, &budget, share),
-            expected_s(&p, &timed, &budget, share),
-        );
-        assert!(
-            t < f - 1.0,
-            "timed {t:.1} s against fewest segments {f:.1} s"
-        );
-        assert!(timed.segments.len() > fewest.segments.len());
-        // Where the UGV keeps up, a landing is all a segment adds: the same number of them.
-        p.ugv.speed = 5.0;
-        let (fewest, timed) = (by(&p, Objective::FewestSegments), by(&p, timing));
-        assert_eq!(timed.segments.len(), fewest.segments.len());
     }
 }

@@ -28,7 +28,7 @@ const GOLDENS: [(&str, &[&str], &str); 3] = [
             "--expected-cost",
             "7",
         ],
-        "002cfd9589c1ffbcbcc79ffce0fb57c36315dcaecc5d7debeb11134dd2d22e23",
+        "e82ff572f4e56f4275bbb5c6317ef4f26617b9b24af49bf34cdbd862d89e9809",
     ),
 ];
 

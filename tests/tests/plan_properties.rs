@@ -1,10 +1,9 @@
 //! Property test: on random missions (uniform and clustered targets, 1-200 of them, varied
 //! fuel capacity, UGV/UAV speed ratio 0.2-1.0, varied turn rates) every Phase 1 plan exists and
-//! passes the independent validator, and so does `tether`'s budgeted, timed cut of the tour.
+//! passes the independent validator.
 
 use planner_core::{
-    CutRule, HopLimit, MissionParams, Objective, Point2, SegmentOptions, UavParams, UgvParams,
-    plan_mission, segment_tour_limited, tsp_order, validate_plan,
+    MissionParams, Point2, SegmentOptions, UavParams, UgvParams, plan_mission, validate_plan,
 };
 use proptest::prelude::*;
 use std::f64::consts::FRAC_PI_2;
@@ -111,33 +110,5 @@ proptest! {
         // Fewest stops can never beat the UAV-range lower bound.
         let lower = (plan.tour_length / range - 1e-9).ceil().max(1.0) as usize;
         prop_assert!(plan.segments.len() >= lower);
-    }
-
-    /// `tether`'s cut (rule 8: the least expected time, every hop within the take-off check
-    /// where a cut exists) on the same missions, each target budgeted a share of the tank:
-    /// it exists, passes the validator and keeps every segment's flight plus budgets in a tank.
-    #[test]
-    fn every_timed_cut_passes_the_validator(c in case(), share in 0.0f64..0.2) {
-        let p = &c.params;
-        let order = tsp_order(p, SegmentOptions { seed: c.seed, tsp_kicks: None });
-        let budget: Vec<f64> = (0..p.targets.len())
-            .map(|t| share * p.uav.usable_fuel() * ((t * 7919 % 13) as f64 / 12.0))
-            .collect();
-        let rule = CutRule {
-            limit: HopLimit::TakeOff { dt: 0.1 },
-            objective: Objective::Time { expected_share: 1.0 / 1.3 },
-        };
-        let plan = match segment_tour_limited(p, &order, &budget, rule) {
-            Ok(plan) => plan,
-            Err(e) => return Err(TestCaseError::fail(format!("no cut: {e}"))),
-        };
-        if let Err(v) = validate_plan(p, &plan) {
-            return Err(TestCaseError::fail(format!("{v:?}")));
-        }
-        let range = p.uav.range_m();
-        for s in &plan.segments {
-            let work_m: f64 = s.targets.iter().map(|&t| budget[t] / p.uav.fuel_per_metre).sum();
-            prop_assert!(s.length + work_m <= range * (1.0 + 1e-9));
-        }
     }
 }

@@ -13,7 +13,7 @@ use nalgebra::Point2;
 
 use super::OnlinePlanner;
 use crate::geometry::Pose;
-use crate::policy::cut_rule;
+use crate::policy::hop_limit;
 use crate::segment::segment_to;
 
 /// Tanks of budgeted tour past the furthest site the comparison looks: a few segments, enough
@@ -117,8 +117,8 @@ impl OnlinePlanner {
             .collect();
         let budget = self.cut_budget(&order);
         let start = Pose::new(o.point, self.ugv_heading_at(o.point));
-        let rule = cut_rule(&self.params, self.ticks.dt);
-        let plan = segment_to(&self.params, start, &order, end, &budget, rule).ok()?;
+        let limit = hop_limit(self.policy, self.ticks.dt);
+        let plan = segment_to(&self.params, start, &order, end, &budget, limit).ok()?;
         let rest: f64 = plan
             .segments
             .iter()

@@ -23,7 +23,7 @@ use crate::ugv_bound::ugv_worst_time_to_site;
 use crate::geometry::Pose;
 use crate::params::{AbandonRule, MissionParams};
 use crate::plan::Plan;
-use crate::policy::{Policy, cap_budget, cut_rule};
+use crate::policy::{Policy, cap_budget, hop_limit};
 use crate::segment::segment_from;
 use cursor::SegmentCursor;
 use learner::CostLearner;
@@ -683,8 +683,8 @@ impl OnlinePlanner {
         let order: Vec<usize> = self.cursor.remaining.iter().copied().collect();
         let budget = self.cut_budget(&order);
         let start = Pose::new(x, self.link.ugv().pose.heading);
-        let rule = cut_rule(&self.params, self.ticks.dt);
-        if let Ok(plan) = segment_from(&self.params, start, &order, &budget, rule) {
+        let limit = hop_limit(self.policy, self.ticks.dt);
+        if let Ok(plan) = segment_from(&self.params, start, &order, &budget, limit) {
             self.cursor.replace_plan(plan);
         }
     }
