@@ -15,24 +15,28 @@ use world_sim::{EventSink, Scenario, Summary, WorldDriver, WorldOut};
 
 /// Whether the agents take the spec the world will hand them in `mode` (the UAV runs Phase 1
 /// on it), so that `run` refuses before any process starts what an agent would refuse after.
-/// In real time that spec's `uav.reserve` is raised for late commands (docs/protocol.md); when
+/// In real time that spec's `uav.reserve` is raised for late commands (docs/protocol.md): when
 /// only that makes the mission unplannable, the error says so, since the figures it quotes are
-/// not the scenario's.
+/// not the scenario's; when the scenario as written cannot be planned either, the error is the
+/// scenario's own.
 pub fn agents_accept(scenario: &Scenario, mode: Mode) -> Result<(), String> {
     let spec = |m| WorldDriver::new(scenario, m).spec().clone();
     let told = spec(mode);
     let Err(e) = UavCore::with_oracle(&told, None) else {
         return Ok(());
     };
-    let written = spec(Mode::Lockstep);
-    if mode == Mode::Realtime && UavCore::with_oracle(&written, None).is_ok() {
-        let (r, r0) = (told.spec.uav.reserve, written.spec.uav.reserve);
-        return Err(format!(
-            "{e} (in realtime mode the agents plan with uav.reserve = {r:.2}, the scenario's {r0:.2} plus {:.2} fuel units for commands late by comms.max_delay plus two ticks, docs/protocol.md; lockstep plans it)",
-            r - r0
-        ));
+    if mode == Mode::Lockstep {
+        return Err(e.to_string());
     }
-    Err(e.to_string())
+    let written = spec(Mode::Lockstep);
+    if let Err(own) = UavCore::with_oracle(&written, None) {
+        return Err(own.to_string());
+    }
+    let (r, r0) = (told.spec.uav.reserve, written.spec.uav.reserve);
+    Err(format!(
+        "{e} (in realtime mode the agents plan with uav.reserve = {r:.2}, the scenario's {r0:.2} plus {:.2} fuel units for commands late by comms.max_delay plus two ticks, docs/protocol.md; lockstep plans it)",
+        r - r0
+    ))
 }
 
 /// One mission in memory, stepped a tick at a time.

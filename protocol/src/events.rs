@@ -191,7 +191,8 @@ pub enum Event {
         delay: Option<f64>,
     },
     /// Real time: the world landed the UAV where it was because the process holding `role` fell
-    /// silent, or the UAV would have run dry waiting for its command; the mission ends failed.
+    /// silent, or a tick held for its command (the tank's late ticks spent, or the tank about
+    /// to run dry) waited in vain; the mission ends failed.
     Failsafe {
         role: crate::Role,
         reason: String,

@@ -170,6 +170,21 @@ fn run_refuses_a_realtime_mission_its_agents_could_not_plan_saying_why() {
         !e.contains("uav-agent"),
         "refused before any process started: {e}"
     );
+    // 23 s of delay leaves too little even as written: the error is the scenario's own, the
+    // one lockstep gives, with no raised reserve in it.
+    let p = write(
+        "delay-23.toml",
+        &format!("{paper}\n[comms]\nmax_delay = 23.0\n"),
+    );
+    let realtime = tether!(&["run", p.to_str().unwrap(), "--mode", "realtime"]);
+    let lockstep = tether!(&["run", p.to_str().unwrap()]);
+    assert_eq!(realtime.status.code(), Some(2), "{}", stderr(&realtime));
+    assert_eq!(stderr(&realtime), stderr(&lockstep));
+    assert!(
+        stderr(&realtime).contains("endurance is 25.00 s"),
+        "{}",
+        stderr(&realtime)
+    );
 }
 
 #[test]

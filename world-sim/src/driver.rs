@@ -66,6 +66,9 @@ pub struct WorldDriver {
     /// and the ticks each agent has let pass without the command it owed, while the UAV flies.
     silence: Option<Silence>,
     missed: [u64; 2],
+    /// Real time only: ticks of this tank the UAV has flown while a command owed for them had
+    /// not arrived (either agent's), against [`Silence::budget`].
+    stale: u64,
     /// Whether this tick's observation reached each agent (so a command is owed).
     owed: [bool; 2],
     out: VecDeque<WorldOut>,
@@ -83,6 +86,9 @@ struct Silence {
     grace: u64,
     /// The shell's wall-clock floor, in ticks.
     floor: u64,
+    /// Ticks per tank the UAV may fly on late commands: those the agents' raised reserve pays
+    /// for ([`late_ticks`]). Past them every tick is held for the commands it is owed.
+    budget: u64,
 }
 
 impl Silence {
@@ -147,6 +153,7 @@ impl WorldDriver {
             rejoin_ticks: None,
             silence: None,
             missed: [0; 2],
+            stale: 0,
             owed: [false; 2],
             out: VecDeque::new(),
             done: false,
@@ -188,7 +195,11 @@ impl WorldDriver {
         let dt = self.world.clock().dt;
         let grace = late_ticks(self.spec.spec.comms.max_delay, dt);
         let floor = planner_core::ticks_covering(floor, dt);
-        self.silence = Some(Silence { grace, floor });
+        self.silence = Some(Silence {
+            grace,
+            floor,
+            budget: grace,
+        });
     }
 
     /// The next tick is due: hands out both observations and notes which commands to wait for.
@@ -355,12 +366,26 @@ impl WorldDriver {
         self.done || (self.got_uav && self.got_ugv)
     }
 
-    /// Real time: whether this tick must wait for the UAV's command: flown without it, the tick
-    /// would leave the tank empty, so [`WorldDriver::step`] would land the UAV on its failsafe.
-    /// The shell holds the clock for it (up to its silence floor of wall time, 1 s)
-    /// rather than end a mission on one late frame: a loaded host's hiccup is not a fault.
-    pub fn holds_for_uav(&self) -> bool {
-        self.silence.is_some() && !self.done && !self.got_uav && self.world.uav_would_run_dry()
+    /// Real time: whether this tick must wait for the commands it is owed before it is flown.
+    /// A vehicle on a late command flies its last one, and the agents' raised reserve pays for
+    /// [`Silence::budget`] such ticks per tank; once they are spent, every tick of the tank
+    /// waits for both agents' commands. Before that, a tick waits only when, flown without the
+    /// UAV's command, it would leave the tank empty. The shell holds the clock (up to its
+    /// silence floor of wall time, 1 s) rather than let a loaded host's hiccups eat the fuel;
+    /// a hold that times out lands the UAV ([`WorldDriver::step`]).
+    pub fn holds(&self) -> bool {
+        let Some(silence) = self.silence else {
+            return false;
+        };
+        !self.ready()
+            && self.world.uav_airborne()
+            && (self.stale >= silence.budget || self.runs_dry())
+    }
+
+    /// Real time: the UAV's command for this tick is missing and, flown without it, the tick
+    /// would leave the tank empty.
+    fn runs_dry(&self) -> bool {
+        !self.got_uav && self.world.uav_would_run_dry()
     }
 
     /// Whether the UAV is in the air (at the start of the tick being gathered).
@@ -496,37 +521,18 @@ impl WorldDriver {
         };
         if !self.world.uav_airborne() {
             self.missed = [0; 2];
+            self.stale = 0;
             return false;
         }
-        let dt = self.world.clock().dt;
+        let mut late = false;
         for (i, got) in [self.got_uav, self.got_ugv].into_iter().enumerate() {
             if self.owed[i] && !got {
                 self.missed[i] += 1;
+                late = true;
             }
         }
-        let roles = [Role::Uav, Role::Ugv];
-        let reason = if self.holds_for_uav() {
-            Some((
-                Role::Uav,
-                format!(
-                    "the uav-agent's command for this tick had not arrived ({} ticks without one, the tick held for it up to the silence floor) and one more tick in the air would have left the UAV's tank empty",
-                    self.missed[0]
-                ),
-            ))
-        } else {
-            (0..2)
-                .find(|&i| self.missed[i] >= silence.limit())
-                .map(|i| {
-                    (roles[i], format!(
-                        "the {} was silent for {} ticks ({:.2} s sim) while the UAV flew; silent means the longer of comms.max_delay plus two ticks ({}) and the world's wall-clock floor ({})",
-                        roles[i].process_name(),
-                        self.missed[i],
-                        self.missed[i] as f64 * dt,
-                        silence.grace,
-                        silence.floor
-                    ))
-                })
-        };
+        let reason = self.failsafe_reason(silence);
+        self.stale += u64::from(late);
         let Some((role, reason)) = reason else {
             return false;
         };
@@ -534,6 +540,50 @@ impl WorldDriver {
         self.world.failsafe(role, &reason, sink);
         self.done = true;
         true
+    }
+
+    /// Why the UAV must be landed now, if it must: a hold that timed out (its tick would empty
+    /// the tank, or the late-tick budget is spent) or an agent silent past the limit.
+    fn failsafe_reason(&self, silence: Silence) -> Option<(Role, String)> {
+        let roles = [Role::Uav, Role::Ugv];
+        let (late, i) = if self.got_uav {
+            (Role::Ugv, 1)
+        } else {
+            (Role::Uav, 0)
+        };
+        if self.runs_dry() {
+            return Some((
+                Role::Uav,
+                format!(
+                    "the uav-agent's command for this tick had not arrived ({} ticks without one, the tick held for it up to the silence floor) and one more tick in the air would have left the UAV's tank empty",
+                    self.missed[0]
+                ),
+            ));
+        }
+        if self.holds() {
+            return Some((
+                late,
+                format!(
+                    "the {} was silent for {} ticks and then for the world's wall-clock floor on a tick held for it, with the UAV in the air and the {} ticks of late commands the agents' raised reserve pays for this tank already flown",
+                    late.process_name(),
+                    self.missed[i],
+                    self.stale
+                ),
+            ));
+        }
+        (0..2).find(|&i| self.missed[i] >= silence.limit()).map(|i| {
+            (
+                roles[i],
+                format!(
+                    "the {} was silent for {} ticks ({:.2} s sim) while the UAV flew; silent means the longer of comms.max_delay plus two ticks ({}) and the world's wall-clock floor ({})",
+                    roles[i].process_name(),
+                    self.missed[i],
+                    self.missed[i] as f64 * self.world.clock().dt,
+                    silence.grace,
+                    silence.floor
+                ),
+            )
+        })
     }
 
     /// The next thing to send or say.
@@ -601,11 +651,19 @@ mod tests {
     }
 
     #[test]
-    fn a_silent_uav_agent_lands_the_uav_after_the_floor() {
+    fn a_silent_uav_agent_lands_the_uav_once_the_late_ticks_are_spent() {
         let (mut d, mut sink) = realtime();
-        // The floor (1 s sim here) is 20 ticks, longer than the radio's bound plus two (2).
+        // The reserve pays for the radio's bound plus two ticks (2) of late commands; the
+        // third tick is held, and a step with it still missing is a hold that timed out.
         let end = run(&mut d, &mut sink, 10, 1000);
-        assert_eq!(end, 10 + 20 - 1, "the 20th tick without a command");
+        assert_eq!(end, 10 + 2, "the first tick past the budget");
+        let Some((_, Event::MissionEnd { reason, .. })) = sink.0.last() else {
+            panic!("the mission ended");
+        };
+        assert!(
+            reason.contains("the uav-agent was silent for 3 ticks"),
+            "{reason}"
+        );
         let n = sink.0.len();
         assert!(matches!(
             &sink.0[n - 2].1,
@@ -633,10 +691,10 @@ mod tests {
     #[test]
     fn the_uav_never_runs_dry_waiting_for_a_late_command() {
         let (mut d, mut sink) = realtime();
-        // Its agent answers every tick but the ones when the tank is nearly empty: 50 fuel
-        // units at 2 per s is 500 ticks of flight.
+        // Its agent answers every tick but the last one the tank has fuel for (50 fuel units
+        // at 2 per s is 500 ticks of flight), the first late one of the tank.
         d.set_silence_floor(1e6);
-        let end = run(&mut d, &mut sink, 495, 10_000);
+        let end = run(&mut d, &mut sink, 499, 10_000);
         assert!(end < 500, "landed before the tank ran dry (tick {end})");
         let Some((_, Event::MissionEnd { reason, .. })) = sink.0.last() else {
             panic!("the mission ended");
@@ -654,20 +712,76 @@ mod tests {
         d.set_silence_floor(1e6);
         run(&mut d, &mut sink, 10_000, 498);
         d.tick_due(&mut sink);
-        assert!(!d.holds_for_uav(), "two ticks of fuel left");
+        assert!(!d.holds(), "two ticks of fuel left");
         fly(&mut d, Point2::new(1000.0, 25.0));
         ugv_still(&mut d);
         d.step(&mut sink);
         d.tick_due(&mut sink);
-        assert!(d.holds_for_uav(), "one tick of fuel left, no command");
+        assert!(d.holds(), "one tick of fuel left, no command");
         fly(&mut d, Point2::new(1000.0, 25.0));
-        assert!(!d.holds_for_uav(), "its command arrived");
+        assert!(!d.holds(), "its command arrived");
         let s = Scenario::from_toml_str(crate::scenario::tests::EXAMPLE, "s.toml").unwrap();
         let lockstep = WorldDriver::new(&s, Mode::Lockstep);
-        assert!(
-            !lockstep.holds_for_uav(),
-            "lockstep waits for every command anyway"
-        );
+        assert!(!lockstep.holds(), "lockstep waits for every command anyway");
+    }
+
+    #[test]
+    fn past_the_late_ticks_of_a_tank_every_tick_waits_for_both_agents() {
+        let (mut d, mut sink) = realtime();
+        d.set_silence_floor(1e6);
+        let far = Point2::new(1000.0, 25.0);
+        // Take off, then two ticks whose UGV command is late: the budget (2) is spent.
+        for late in [false, true, true] {
+            d.tick_due(&mut sink);
+            fly(&mut d, far);
+            if !late {
+                ugv_still(&mut d);
+            }
+            assert!(!d.holds(), "within the budget nothing is held");
+            d.step(&mut sink);
+        }
+        d.tick_due(&mut sink);
+        assert!(d.holds(), "nothing arrived yet");
+        fly(&mut d, far);
+        assert!(d.holds(), "the UGV's command is still owed");
+        ugv_still(&mut d);
+        assert!(!d.holds() && d.ready());
+        assert!(!d.step(&mut sink), "the mission goes on");
+    }
+
+    #[test]
+    fn a_late_ugv_command_past_the_budget_lands_the_uav_naming_the_ugv_agent() {
+        let (mut d, mut sink) = realtime();
+        d.set_silence_floor(1e6);
+        let far = Point2::new(1000.0, 25.0);
+        for _ in 0..4 {
+            d.tick_due(&mut sink);
+            fly(&mut d, far);
+            if d.step(&mut sink) {
+                break;
+            }
+        }
+        assert!(d.done());
+        let n = sink.0.len();
+        assert!(matches!(
+            &sink.0[n - 2].1,
+            Event::Failsafe {
+                role: Role::Ugv,
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn landing_gives_the_next_tank_its_own_late_ticks() {
+        let (mut d, mut sink) = realtime();
+        d.stale = 2;
+        d.tick_due(&mut sink);
+        assert!(!d.holds(), "on the ground nothing is held");
+        fly(&mut d, Point2::new(1000.0, 25.0));
+        ugv_still(&mut d);
+        d.step(&mut sink);
+        assert_eq!(d.stale, 0, "the tank of a landed UAV starts afresh");
     }
 
     #[test]

@@ -240,8 +240,9 @@ impl WorldIo {
     }
 
     /// Gathers the tick's commands until the driver has what it waits for or, in real time,
-    /// until `deadline`; past it, a tick that would empty the UAV's tank on a missing command
-    /// is held for that command, up to [`SILENCE_FLOOR`].
+    /// until `deadline`; past it, a tick the driver holds (the late ticks the reserve pays for
+    /// are spent, or the tick would empty the tank on a missing UAV command) waits on, up to
+    /// [`SILENCE_FLOOR`].
     async fn gather(
         &mut self,
         driver: &mut WorldDriver,
@@ -254,8 +255,8 @@ impl WorldIo {
         let mut held = false;
         // Lockstep waits for every command, but not for ever.
         let give_up = Instant::now() + stall;
-        // A held tick waits for the UAV's command only, not for the UGV's.
-        while !driver.ready() && (!held || driver.holds_for_uav()) {
+        // A held tick waits until the driver stops holding it, not for every command.
+        while !driver.ready() && (!held || driver.holds()) {
             let (uav, ugv) = (self.peers.bound(Role::Uav), self.peers.bound(Role::Ugv));
             tokio::select! {
                 Some((h, m)) = self.uav_cmds.recv(uav) => driver.command_from_uav(h.tick, m),
@@ -278,7 +279,7 @@ impl WorldIo {
                     }
                 }
                 _ = tokio::time::sleep_until(until.into()), if deadline.is_some() => {
-                    if held || !driver.holds_for_uav() {
+                    if held || !driver.holds() {
                         break;
                     }
                     held = true;
