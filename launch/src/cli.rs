@@ -279,6 +279,11 @@ pub struct SweepArgs {
     /// furthest) [default: the file's, else half the refuel time, 5].
     #[arg(long, value_name = "S", conflicts_with = "merge")]
     pub tether_lookahead: Option<f64>,
+    /// Observed targets `tether` counts the declared prior as when it learns its cost
+    /// estimate, for every mission (planner.tether_prior_weight; 0: the prior only until the
+    /// first target finishes) [default: the file's, else 4].
+    #[arg(long, value_name = "N", conflicts_with = "merge")]
+    pub tether_prior_weight: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,

@@ -141,6 +141,10 @@ pub struct PlannerParams {
     /// half the UAV's refuel time, see [`PlannerParams::tether_lookahead`]; 0: always the
     /// furthest).
     pub tether_lookahead: Option<f64>,
+    /// Observed targets the declared prior counts as when `tether` learns its cost estimate
+    /// (default [`crate::policy::PRIOR_WEIGHT`]; 0: the prior only until the first target
+    /// finishes).
+    pub tether_prior_weight: Option<f64>,
 }
 
 #[derive(Debug, Error, PartialEq)]
@@ -188,6 +192,13 @@ impl PlannerParams {
     pub fn tether_lookahead(&self, refuel_time: f64) -> f64 {
         self.tether_lookahead
             .unwrap_or(TETHER_LOOKAHEAD_SHARE * refuel_time)
+    }
+
+    /// Observed targets the prior counts as, declared or the default
+    /// [`crate::policy::PRIOR_WEIGHT`].
+    pub fn tether_prior_weight(&self) -> f64 {
+        self.tether_prior_weight
+            .unwrap_or(crate::policy::PRIOR_WEIGHT)
     }
 
     /// The reserve `reserve` budgets per target: declared, else twice the expected cost.

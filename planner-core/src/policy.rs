@@ -152,18 +152,21 @@ pub fn cap_budget(params: &MissionParams, mut budget: Vec<f64>) -> Vec<f64> {
 }
 
 /// `tether`'s running estimate of a target's cost: the declared prior counted as
-/// [`PRIOR_WEIGHT`] observations, plus every cost observed so far (fuel units).
+/// `tether`'s cost estimate: the declared prior counted as `weight` observations (default
+/// [`PRIOR_WEIGHT`]), plus every cost observed so far (fuel units).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CostEstimate {
     prior: Option<f64>,
+    weight: f64,
     sum: f64,
     count: u32,
 }
 
 impl CostEstimate {
-    pub fn new(prior: Option<f64>) -> Self {
+    pub fn new(prior: Option<f64>, weight: f64) -> Self {
         Self {
             prior,
+            weight,
             sum: 0.0,
             count: 0,
         }
@@ -181,7 +184,8 @@ impl CostEstimate {
     pub fn mean(&self) -> f64 {
         let k = self.count as f64;
         match self.prior {
-            Some(p) => (PRIOR_WEIGHT * p + self.sum) / (PRIOR_WEIGHT + k),
+            Some(p) if self.count == 0 => p,
+            Some(p) => (self.weight * p + self.sum) / (self.weight + k),
             None if self.count > 0 => self.sum / k,
             None => 0.0,
         }
@@ -233,13 +237,17 @@ mod tests {
 
     #[test]
     fn estimate_moves_from_prior_to_data() {
-        let mut e = CostEstimate::new(Some(10.0));
+        let mut e = CostEstimate::new(Some(10.0), PRIOR_WEIGHT);
         assert_eq!(e.mean(), 10.0);
         for _ in 0..4 {
             e.observe(2.0);
         }
         assert_eq!(e.mean(), 6.0);
-        let mut none = CostEstimate::new(None);
+        let mut data_only = CostEstimate::new(Some(10.0), 0.0);
+        assert_eq!(data_only.mean(), 10.0, "the prior until the first cost");
+        data_only.observe(2.0);
+        assert_eq!(data_only.mean(), 2.0);
+        let mut none = CostEstimate::new(None, PRIOR_WEIGHT);
         assert_eq!(none.mean(), 0.0);
         none.observe(3.0);
         assert_eq!(none.mean(), 3.0);

@@ -130,6 +130,9 @@ pub enum Event {
         /// s: the gain `tether`'s look ahead needs to move the site on less far, if declared.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         tether_lookahead: Option<f64>,
+        /// Observed targets `tether` counts its declared prior as, if declared.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tether_prior_weight: Option<f64>,
         /// The UGV is a robot outside tether (`--ugv external`): its poses are its odometry.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         external_ugv: bool,

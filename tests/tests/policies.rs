@@ -188,13 +188,19 @@ fn bad_policy_input_is_a_usage_error() {
         "--tether-shorten=-1",
         "--tether-patience=NaN",
         "--tether-lookahead=-3",
+        "--tether-prior-weight=inf",
     ] {
         let o = tether!(&["sim", "scenarios/paper.toml", flag]);
         assert_eq!(o.status.code(), Some(2), "{flag}");
         let name = flag.split('=').next().unwrap();
         assert!(stderr(&o).contains(name), "{}", stderr(&o));
     }
-    for field in ["tether_shorten", "tether_patience", "tether_lookahead"] {
+    for field in [
+        "tether_shorten",
+        "tether_patience",
+        "tether_lookahead",
+        "tether_prior_weight",
+    ] {
         let bad = write(
             &format!("bad-{field}.toml"),
             &format!("{base}\n[planner]\n{field} = -2.0\n"),
@@ -503,4 +509,31 @@ fn render_refuses_what_is_not_a_mission_log() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(!svg.exists());
+}
+
+/// `--tether-prior-weight` reaches `tether`'s learner and `mission_start`: on the paper mission
+/// with the right prior, trusting it (a weight of 1,000 targets) or trusting it not at all past
+/// the first target (0) flies differently from the default's four (209.9 s; 207.15 s at 1,000
+/// when written), and every log passes the checker.
+#[test]
+fn the_prior_weight_is_a_flag_the_learner_follows() {
+    let fly = |name: &str, extra: &[&str]| {
+        let mut args = vec!["--policy", "tether", "--expected-cost", "7"];
+        args.extend_from_slice(extra);
+        fly_checked("scenarios/paper.toml", name, &args)
+    };
+    let (default, log) = fly("prior-weight-default.jsonl", &[]);
+    assert!(!log.lines().next().unwrap().contains("tether_prior_weight"));
+    for w in ["0", "1000"] {
+        let (t, log) = fly(
+            &format!("prior-weight-{w}.jsonl"),
+            &["--tether-prior-weight", w],
+        );
+        let start = log.lines().next().unwrap();
+        assert!(
+            start.contains(&format!(r#""tether_prior_weight":{w}.0"#)),
+            "{start}"
+        );
+        assert_ne!(t, default, "weight {w}");
+    }
 }

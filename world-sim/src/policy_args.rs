@@ -45,6 +45,11 @@ pub struct PolicyArgs {
     /// the furthest (overrides planner.tether_lookahead; default: half of uav.refuel_time).
     #[arg(long, value_name = "S")]
     pub tether_lookahead: Option<f64>,
+    /// Observed targets `tether` counts the declared prior (planner.expected_cost) as when it
+    /// learns its cost estimate; 0 trusts the prior only until the first target finishes
+    /// (overrides planner.tether_prior_weight; default 4).
+    #[arg(long, value_name = "N")]
+    pub tether_prior_weight: Option<f64>,
 }
 
 impl PolicyArgs {
@@ -83,6 +88,12 @@ impl PolicyArgs {
                 "number of seconds",
                 self.tether_lookahead,
                 &mut p.tether_lookahead,
+            ),
+            (
+                "--tether-prior-weight",
+                "number of targets",
+                self.tether_prior_weight,
+                &mut p.tether_prior_weight,
             ),
             (
                 "--expected-cost",
@@ -136,6 +147,9 @@ impl PolicyArgs {
         }
         if let Some(x) = self.tether_lookahead {
             out.extend(["--tether-lookahead".to_string(), x.to_string()]);
+        }
+        if let Some(x) = self.tether_prior_weight {
+            out.extend(["--tether-prior-weight".to_string(), x.to_string()]);
         }
         out
     }

@@ -140,6 +140,7 @@ struct RawPlanner {
     tether_shorten: Option<Spanned<f64>>,
     tether_patience: Option<Spanned<f64>>,
     tether_lookahead: Option<Spanned<f64>>,
+    tether_prior_weight: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -537,6 +538,9 @@ fn read_planner(cx: &Ctx<'_>, raw: Option<&RawPlanner>) -> Result<PlannerParams,
     }
     if let Some(v) = &raw.tether_lookahead {
         p.tether_lookahead = Some(cx.non_negative("planner.tether_lookahead", v)?);
+    }
+    if let Some(v) = &raw.tether_prior_weight {
+        p.tether_prior_weight = Some(cx.non_negative("planner.tether_prior_weight", v)?);
     }
     Ok(p)
 }

@@ -272,6 +272,7 @@ impl World {
                 tether_shorten: p.planner.tether_shorten,
                 tether_patience: p.planner.tether_patience,
                 tether_lookahead: p.planner.tether_lookahead,
+                tether_prior_weight: p.planner.tether_prior_weight,
                 external_ugv: self.external_ugv,
             },
         );

@@ -104,7 +104,7 @@ pub struct Fixed {
     pub prior: Prior,
     /// The base file's `seed`, mixed into every mission's seed (`None` for the built-in square).
     pub base_seed: Option<u64>,
-    /// `planner.tether_margin`, `tether_extend`, `tether_shorten`, `tether_patience` and `tether_lookahead` for
+    /// `planner.tether_margin`, `tether_extend`, `tether_shorten`, `tether_patience`, `tether_lookahead` and `tether_prior_weight` for
     /// every mission (`--tether-margin`, `--tether-extend`, ...; `None`: the file's, or the
     /// default). Not in the seed: an ablation
     /// flies the same missions.
@@ -121,6 +121,8 @@ pub struct TetherKnobs {
     pub patience: Option<f64>,
     /// s
     pub lookahead: Option<f64>,
+    /// observed targets
+    pub prior_weight: Option<f64>,
 }
 
 impl TetherKnobs {
@@ -132,6 +134,11 @@ impl TetherKnobs {
             ("tether_shorten", "--tether-shorten", self.shorten),
             ("tether_patience", "--tether-patience", self.patience),
             ("tether_lookahead", "--tether-lookahead", self.lookahead),
+            (
+                "tether_prior_weight",
+                "--tether-prior-weight",
+                self.prior_weight,
+            ),
         ]
         .into_iter()
         .filter_map(|(field, flag, v)| v.map(|v| (field, flag, v)))

@@ -264,6 +264,7 @@ pub fn grid_with_priors(
             shorten: args.tether_shorten,
             patience: args.tether_patience,
             lookahead: args.tether_lookahead,
+            prior_weight: args.tether_prior_weight,
         },
     };
     check_fixed(&fixed)?;

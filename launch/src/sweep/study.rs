@@ -75,6 +75,9 @@ pub struct GridAxes {
     /// `--tether-lookahead` (s); absent when not given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tether_lookahead: Option<f64>,
+    /// `--tether-prior-weight` (observed targets); absent when not given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tether_prior_weight: Option<f64>,
 }
 
 impl Study {
@@ -109,6 +112,7 @@ impl Study {
                 tether_shorten: g.fixed.tether.shorten,
                 tether_patience: g.fixed.tether.patience,
                 tether_lookahead: g.fixed.tether.lookahead,
+                tether_prior_weight: g.fixed.tether.prior_weight,
             },
             seeds: g.seeds,
             shard: (shard != Shard::WHOLE).then(|| format!("{}/{}", shard.k, shard.n)),

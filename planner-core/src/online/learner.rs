@@ -17,7 +17,10 @@ pub(super) struct CostLearner {
 impl CostLearner {
     pub fn new(params: &MissionParams) -> Self {
         Self {
-            estimate: CostEstimate::new(params.planner.expected_cost),
+            estimate: CostEstimate::new(
+                params.planner.expected_cost,
+                params.planner.tether_prior_weight(),
+            ),
             processing_ticks: vec![0; params.targets.len()],
             cut_estimate: params.planner.expected_cost.unwrap_or(0.0),
         }
