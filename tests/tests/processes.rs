@@ -671,6 +671,21 @@ fn a_frozen_uav_agent_is_met_by_the_failsafe_not_by_an_empty_tank() {
     );
 }
 
+/// A ugv-agent frozen for 300 ms while the UAV flies (under the 1 s floor) is late, not silent:
+/// once the tank's late ticks are spent the world holds each tick for its command instead of
+/// driving the UGV on its last one, and the mission completes with no fuel run out.
+#[test]
+fn a_briefly_frozen_ugv_agent_is_waited_for_and_the_mission_completes() {
+    let _serial = serial();
+    let world = ["--rtf".to_string(), "5".to_string()];
+    let (outs, log) = frozen_in("brief-ugv", &airborne(), "realtime", &world, 2, (2500, 300));
+    tests::assert_all_completed(&outs);
+    let s = summary(&outs[0]);
+    assert_eq!(s["fuel_depletions"], 0);
+    let c = tether!(&["check", "--strict", log.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(0), "{}", stdout(&c));
+}
+
 /// A world frozen for 3 s picks its clock up where it stopped instead of bursting through the
 /// missed ticks, and the mission completes.
 #[test]
