@@ -17,7 +17,8 @@ use serde::{Deserialize, Serialize};
 pub enum Mode {
     /// A tick waits for both agents' commands: deterministic, as fast as the network allows.
     Lockstep,
-    /// Ticks follow the wall clock times a real-time factor; late commands are not waited for.
+    /// Ticks follow the wall clock times a real-time factor; late commands are waited for only
+    /// once a tank has flown the late ticks its raised reserve pays for.
     Realtime,
 }
 
