@@ -67,7 +67,7 @@ pub struct WorldDriver {
     silence: Option<Silence>,
     missed: [u64; 2],
     /// Real time only: ticks of this tank the UAV has flown while a command owed for them had
-    /// not arrived (either agent's), against [`Silence::budget`].
+    /// not arrived (either agent's), against [`Silence::grace`].
     stale: u64,
     /// Whether this tick's observation reached each agent (so a command is owed).
     owed: [bool; 2],
@@ -82,13 +82,12 @@ pub struct WorldDriver {
 /// Ticks without a command after which an agent counts as silent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Silence {
-    /// The radio's declared bound plus two ticks: a command this late is not a network's doing.
+    /// The radio's declared bound plus two ticks ([`late_ticks`]): a command this late is not a
+    /// network's doing. It is also what the agents' raised reserve pays for, so the ticks per
+    /// tank the UAV may fly on late commands before every tick is held.
     grace: u64,
     /// The shell's wall-clock floor, in ticks.
     floor: u64,
-    /// Ticks per tank the UAV may fly on late commands: those the agents' raised reserve pays
-    /// for ([`late_ticks`]). Past them every tick is held for the commands it is owed.
-    budget: u64,
 }
 
 impl Silence {
@@ -195,11 +194,7 @@ impl WorldDriver {
         let dt = self.world.clock().dt;
         let grace = late_ticks(self.spec.spec.comms.max_delay, dt);
         let floor = planner_core::ticks_covering(floor, dt);
-        self.silence = Some(Silence {
-            grace,
-            floor,
-            budget: grace,
-        });
+        self.silence = Some(Silence { grace, floor });
     }
 
     /// The next tick is due: hands out both observations and notes which commands to wait for.
@@ -368,7 +363,7 @@ impl WorldDriver {
 
     /// Real time: whether this tick must wait for the commands it is owed before it is flown.
     /// A vehicle on a late command flies its last one, and the agents' raised reserve pays for
-    /// [`Silence::budget`] such ticks per tank; once they are spent, every tick of the tank
+    /// [`Silence::grace`] such ticks per tank; once they are spent, every tick of the tank
     /// waits for both agents' commands. Before that, a tick waits only when, flown without the
     /// UAV's command, it would leave the tank empty. The shell holds the clock (up to its
     /// silence floor of wall time, 1 s) rather than let a loaded host's hiccups eat the fuel;
@@ -379,7 +374,7 @@ impl WorldDriver {
         };
         !self.ready()
             && self.world.uav_airborne()
-            && (self.stale >= silence.budget || self.runs_dry())
+            && (self.stale >= silence.grace || self.runs_dry())
     }
 
     /// Real time: the UAV's command for this tick is missing and, flown without it, the tick
@@ -546,11 +541,6 @@ impl WorldDriver {
     /// the tank, or the late-tick budget is spent) or an agent silent past the limit.
     fn failsafe_reason(&self, silence: Silence) -> Option<(Role, String)> {
         let roles = [Role::Uav, Role::Ugv];
-        let (late, i) = if self.got_uav {
-            (Role::Ugv, 1)
-        } else {
-            (Role::Uav, 0)
-        };
         if self.runs_dry() {
             return Some((
                 Role::Uav,
@@ -561,6 +551,11 @@ impl WorldDriver {
             ));
         }
         if self.holds() {
+            let (late, i) = if self.got_uav {
+                (Role::Ugv, 1)
+            } else {
+                (Role::Uav, 0)
+            };
             return Some((
                 late,
                 format!(
