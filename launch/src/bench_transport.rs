@@ -36,13 +36,8 @@ fn infra(e: impl std::fmt::Display) -> CliError {
 
 pub fn run(args: &BenchTransportArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError> {
     let exe = std::env::current_exe().map_err(infra)?;
-    let port = |_| {
-        std::net::TcpListener::bind("127.0.0.1:0")
-            .and_then(|l| l.local_addr())
-            .map(|a| a.port())
-            .map_err(infra)
-    };
-    let (pa, pb) = (port(0)?, port(1)?);
+    let port = || protocol::loopback::free_port().map_err(infra);
+    let (pa, pb) = (port()?, port()?);
     let mission = format!("bench-{}", std::process::id());
     let mut pong = Command::new(&exe)
         .args([

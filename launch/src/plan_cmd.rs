@@ -27,6 +27,9 @@ pub fn run(args: &PlanArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError
         Some(Oracle::costs(&oracle)),
     )
     .map_err(fail)?;
+    // What `sim` and `run` refuse is refused here too: a plan the online planner cannot fly.
+    planner_core::online::check_first_take_off(&scenario.params, &plan, scenario.sim.dt)
+        .map_err(fail)?;
     let budgets = segment_budgets(&plan, &budget);
     if args.json {
         writeln!(out, "{}", plan_json(&plan, &budgets))?;

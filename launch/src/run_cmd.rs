@@ -12,18 +12,15 @@ use crate::cli::RunArgs;
 use crate::exit::{CliError, EXIT_USAGE};
 use protocol::Role;
 use std::io::{BufRead, Read, Write};
-use std::net::TcpListener;
 use std::path::PathBuf;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicI32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// A free TCP port on loopback (bound, then released for the child to take).
+/// A free port on loopback for a child to listen on (`protocol::loopback`).
 fn free_port() -> Result<u16, CliError> {
-    TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
+    protocol::loopback::free_port()
         .map_err(|e| CliError::Input(format!("cannot find a free loopback port: {e}")))
 }
 

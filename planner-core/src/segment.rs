@@ -62,6 +62,14 @@ pub enum PlanError {
         max_delay: f64,
     },
     #[error(
+        "the online planner's first take-off finds no refuel site ({reason}): both vehicles must \
+         reach it within one tank by their worst-case bounds, and the UGV's counts the radio's \
+         max_delay ({max_delay:.2} s) for the site to reach it and again for the age of its \
+         report; lower comms.max_delay or sim.dt, or raise ugv.speed, ugv.turn_rate or \
+         uav.fuel_capacity"
+    )]
+    NoFirstSite { reason: String, max_delay: f64 },
+    #[error(
         "the tour is {length:.4e} m long and refuel sites must be considered every {spacing:.4e} m \
          (1/64 of the smaller of the UAV's range, {range:.4e} m, and the UGV's reach in one \
          endurance, {reach:.4e} m): {count:.3e} candidate sites, over the {max} Phase 1 can plan \

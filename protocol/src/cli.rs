@@ -97,6 +97,10 @@ pub fn init_tracing() {
         .try_init();
 }
 
+/// The longest a role process waits, once its exit code is known, for its runtime's leftover
+/// tasks: the end of a mission must not wait on a peer that is gone.
+pub const TEARDOWN: std::time::Duration = std::time::Duration::from_millis(500);
+
 /// Runs a role process's future on a multi-thread tokio runtime (Zenoh needs one) and returns
 /// its exit code: the whole `main` of every role binary, and of `tether world` / `tether agent`.
 pub fn run_process(fut: impl std::future::Future<Output = u8>) -> u8 {
@@ -104,7 +108,13 @@ pub fn run_process(fut: impl std::future::Future<Output = u8>) -> u8 {
         .enable_all()
         .build()
     {
-        Ok(rt) => rt.block_on(fut),
+        Ok(rt) => {
+            let code = rt.block_on(fut);
+            // The exit code is known: tasks Zenoh left on this runtime (a reconnect to a peer
+            // that died, a blocking address lookup) are not waited for beyond the bound.
+            rt.shutdown_timeout(TEARDOWN);
+            code
+        }
         Err(e) => {
             crate::say!("cannot start the async runtime: {e}");
             crate::exit::INFRA

@@ -13,7 +13,7 @@
 //!
 //! With the `net` feature (on by default) it also has the IO half: `bus` (a typed bus over a
 //! Zenoh session), `ros2_bus` (the live ROS 2 side, `--ros2`), `shell` (what every process shell
-//! shares) and `cli` (the role flags). It is
+//! shares), `cli` (the role flags) and `loopback` (ports for the processes `tether run` starts). It is
 //! the only library crate that knows Zenoh, and only there.
 
 pub mod admit;
@@ -23,6 +23,8 @@ pub mod events;
 pub mod faults;
 pub mod keys;
 pub mod links;
+#[cfg(feature = "net")]
+pub mod loopback;
 pub mod messages;
 pub mod peers;
 mod role;

@@ -96,12 +96,10 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// A free TCP port on loopback (bound, then released for a process to take).
+/// A free port on loopback for a process of a test to listen on: `tether run`'s own choice
+/// (below the ephemeral range, so no outgoing connection of a running mission takes it first).
 pub fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .expect("a free port")
+    protocol::loopback::free_port().expect("a free loopback port")
 }
 
 /// Where one process of a hand-started mission runs: a command prefix (e.g. `ip netns exec

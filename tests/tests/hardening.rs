@@ -148,28 +148,47 @@ fn run_refuses_before_spawning_what_sim_refuses() {
 
 #[test]
 fn run_refuses_a_realtime_mission_its_agents_could_not_plan_saying_why() {
-    // 12 s of radio delay fits the paper UAV's 25 s tank in lockstep; in real time the agents
-    // also keep 12.1 s of burn for late commands, which leaves too little for a quarter turn.
+    // 9 s of radio delay fits the paper UAV's 25 s tank in lockstep; in real time the agents
+    // also keep 9.1 s of burn for late commands, and the first take-off finds no site.
     let paper = std::fs::read_to_string(workspace_root().join("scenarios/paper.toml")).unwrap();
     let p = write(
-        "delay-12.toml",
-        &format!("{paper}\n[comms]\nmax_delay = 12.0\n"),
+        "delay-9.toml",
+        &format!("{paper}\n[comms]\nmax_delay = 9.0\n"),
     );
     let plan = tether!(&["plan", p.to_str().unwrap()]);
     assert_eq!(plan.status.code(), Some(0), "{}", stderr(&plan));
     let run = tether!(&["run", p.to_str().unwrap(), "--mode", "realtime"]);
     assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
     let e = stderr(&run);
-    assert!(e.contains("delay-12.toml: "), "{e}");
-    assert!(e.contains("quarter turn"), "{e}");
+    assert!(e.contains("delay-9.toml: "), "{e}");
+    assert!(e.contains("first take-off finds no refuel site"), "{e}");
     assert!(
-        e.contains("uav.reserve = 24.20, the scenario's 0.00 plus 24.20 fuel units"),
+        e.contains("uav.reserve = 18.20, the scenario's 0.00 plus 18.20 fuel units"),
         "{e}"
     );
     assert!(
         !e.contains("uav-agent"),
         "refused before any process started: {e}"
     );
+    // 20 s passes the quarter-turn rule (3.93 + 1 + 20 s within 25 s) but the UGV's bound
+    // counts the delay twice: every command that flies the mission refuses it alike, naming
+    // the delay, rather than aborting at the first take-off.
+    let p = write(
+        "delay-20.toml",
+        &format!("{paper}\n[comms]\nmax_delay = 20.0\n"),
+    );
+    let mut said = Vec::new();
+    for cmd in ["plan", "sim", "run"] {
+        let o = tether!(&[cmd, p.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("first take-off finds no refuel site") && e.contains("max_delay (20.00 s)"),
+            "{cmd}: {e}"
+        );
+        said.push(e);
+    }
+    assert!(said.windows(2).all(|w| w[0] == w[1]), "{said:?}");
     // 23 s of delay leaves too little even as written: the error is the scenario's own, the
     // one lockstep gives, with no raised reserve in it.
     let p = write(

@@ -233,13 +233,7 @@ fn the_role_processes_run_by_hand_with_a_zenoh_config_file() {
         "{ mode: \"peer\", scouting: { multicast: { enabled: false } } }\n",
     )
     .unwrap();
-    let port = || {
-        std::net::TcpListener::bind("127.0.0.1:0")
-            .unwrap()
-            .local_addr()
-            .unwrap()
-            .port()
-    };
+    let port = tests::free_port;
     let (pw, pa, pg) = (port(), port(), port());
     let ep = |p: u16| format!("tcp/127.0.0.1:{p}");
     let mission = format!("byhand-{}", std::process::id());

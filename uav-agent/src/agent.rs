@@ -47,6 +47,7 @@ impl UavAgent {
             tsp_kicks: None,
         };
         let phase1 = phase1_plan_on(&spec, options, dt, oracle, tour)?;
+        planner_core::online::check_first_take_off(&spec, &phase1, dt)?;
         Ok(Self {
             planner: OnlinePlanner::new(spec, phase1.clone(), dt),
             phase1,

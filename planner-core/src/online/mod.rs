@@ -63,6 +63,41 @@ pub fn check_online(params: &MissionParams, dt: f64) -> Result<(), crate::segmen
     Ok(())
 }
 
+/// Whether the online planner's first take-off finds a refuel site: [`check_online`], then the
+/// take-off itself, decided on a copy of the planner that flies `phase1` (the UAV landed on the
+/// UGV at the depot with a full tank, the UGV's report the one it starts from). The UGV's
+/// worst-case bound counts the radio's `max_delay` for the site to reach it and again for the
+/// age of its report, so a delay `check_online` admits can still leave no site within one tank;
+/// such a mission is refused up front rather than aborted at its first take-off.
+pub fn check_first_take_off(
+    params: &MissionParams,
+    phase1: &Plan,
+    dt: f64,
+) -> Result<(), crate::segment::PlanError> {
+    check_online(params, dt)?;
+    let mut planner = OnlinePlanner::new(params.clone(), phase1.clone(), dt);
+    let view = UavView {
+        tick: 0,
+        position: params.depot,
+        fuel: params.uav.fuel_capacity,
+        landed: true,
+        refuelled: true,
+        processing_done: None,
+    };
+    let mut events = Vec::new();
+    planner.decide(&view, &mut events);
+    match events.into_iter().find_map(|e| match e {
+        PlannerEvent::Abort { reason } => Some(reason),
+        _ => None,
+    }) {
+        Some(reason) => Err(crate::segment::PlanError::NoFirstSite {
+            reason,
+            max_delay: params.comms.max_delay,
+        }),
+        None => Ok(()),
+    }
+}
+
 /// m: the UAV counts as at a point this close (the world snaps it onto waypoints).
 const AT_POINT_M: f64 = 1e-7;
 

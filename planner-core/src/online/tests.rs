@@ -8,6 +8,11 @@ use crate::segment::{SegmentOptions, plan_mission};
 const DT: f64 = 0.05;
 
 fn planner(max_delay: f64) -> OnlinePlanner {
+    let (params, plan) = planned(max_delay);
+    OnlinePlanner::new(params, plan, DT)
+}
+
+fn planned(max_delay: f64) -> (MissionParams, Plan) {
     let mut params = paper_like(vec![
         Point2::new(5.0, 40.0),
         Point2::new(12.0, 8.0),
@@ -16,7 +21,7 @@ fn planner(max_delay: f64) -> OnlinePlanner {
     params.comms.max_delay = max_delay;
     params.comms.resend_period = 0.2;
     let plan = plan_mission(&params, SegmentOptions::default()).expect("plannable");
-    OnlinePlanner::new(params, plan, DT)
+    (params, plan)
 }
 
 fn view(tick: u64, at: Point2<f64>, fuel: f64, landed: bool) -> UavView {
@@ -191,4 +196,30 @@ fn offline_never_replans_and_paper_does() {
             ..
         }
     )));
+}
+
+#[test]
+fn a_delay_that_leaves_the_first_take_off_no_site_is_refused_up_front() {
+    // The paper UAV's 25 s tank: 9 s of delay leaves sites; 20 s passes the quarter-turn rule
+    // yet leaves none, and the planner itself would abort at its first take-off.
+    for (max_delay, flies) in [(0.0, true), (9.0, true), (20.0, false)] {
+        let (params, plan) = planned(max_delay);
+        assert!(check_online(&params, DT).is_ok(), "{max_delay}");
+        let checked = check_first_take_off(&params, &plan, DT);
+        let mut p = planner(max_delay);
+        let mut events = Vec::new();
+        let full = params.uav.fuel_capacity;
+        p.decide(&view(0, params.depot, full, true), &mut events);
+        let aborted = events
+            .iter()
+            .any(|e| matches!(e, PlannerEvent::Abort { .. }));
+        assert_eq!(checked.is_ok(), flies, "{max_delay}: {checked:?}");
+        assert_eq!(aborted, !flies, "the check is the planner's own decision");
+        if let Err(e) = checked {
+            assert!(
+                matches!(e, crate::segment::PlanError::NoFirstSite { .. }),
+                "{e}"
+            );
+        }
+    }
 }
