@@ -105,6 +105,11 @@ pub const TETHER_SHORTEN: f64 = 1.3;
 /// default) and 0 worse.
 pub const TETHER_PATIENCE_SHARE: f64 = 0.25;
 
+/// Weight of the declared prior, in observed targets, when `tether` refines its estimate
+/// (`planner.tether_prior_weight`). Heavier priors were measured and not taken
+/// (docs/policies.md, "a heavier prior").
+pub const PRIOR_WEIGHT: f64 = 4.0;
+
 /// Before `tether` moves the site on, it predicts the time to a point a few tanks ahead from
 /// each site it could choose (the current one, and the furthest on each leg it may move to)
 /// and moves the site less far, or not at all, only when that is predicted this share of the
@@ -142,7 +147,7 @@ pub struct PlannerParams {
     /// furthest).
     pub tether_lookahead: Option<f64>,
     /// Observed targets the declared prior counts as when `tether` learns its cost estimate
-    /// (default [`crate::policy::PRIOR_WEIGHT`]; 0: the prior only until the first target
+    /// (default [`PRIOR_WEIGHT`]; 0: the prior only until the first target
     /// finishes).
     pub tether_prior_weight: Option<f64>,
 }
@@ -195,10 +200,9 @@ impl PlannerParams {
     }
 
     /// Observed targets the prior counts as, declared or the default
-    /// [`crate::policy::PRIOR_WEIGHT`].
+    /// [`PRIOR_WEIGHT`].
     pub fn tether_prior_weight(&self) -> f64 {
-        self.tether_prior_weight
-            .unwrap_or(crate::policy::PRIOR_WEIGHT)
+        self.tether_prior_weight.unwrap_or(PRIOR_WEIGHT)
     }
 
     /// The reserve `reserve` budgets per target: declared, else twice the expected cost.

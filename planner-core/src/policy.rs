@@ -10,17 +10,14 @@ use crate::optimum::{self, Optimum, OptimumOptions};
 use crate::params::MissionParams;
 use crate::plan::Plan;
 pub use crate::planner_params::{
-    PlannerParams, Policy, PolicyError, TETHER_EXTEND, TETHER_MARGIN, TETHER_PATIENCE_SHARE,
-    TETHER_SHORTEN, UnknownPolicy,
+    PRIOR_WEIGHT, PlannerParams, Policy, PolicyError, TETHER_EXTEND, TETHER_MARGIN,
+    TETHER_PATIENCE_SHARE, TETHER_SHORTEN, UnknownPolicy,
 };
 use crate::segment::{HopLimit, PlanError, SegmentOptions, segment_tour_limited, tsp_order};
 
 /// `tether` re-cuts the tour ahead when its cost estimate moved by more than this share since
 /// the last cut (or the site left the plan).
 pub const RECUT_CHANGE: f64 = 0.1;
-
-/// Weight of the declared prior, in observed targets, when `tether` refines its estimate.
-pub const PRIOR_WEIGHT: f64 = 4.0;
 
 /// Largest share of a tank's range one target's budget may take: beyond it no segmentation might
 /// exist, and the online model handles whatever the budget does not cover.
@@ -151,9 +148,8 @@ pub fn cap_budget(params: &MissionParams, mut budget: Vec<f64>) -> Vec<f64> {
     budget
 }
 
-/// `tether`'s running estimate of a target's cost: the declared prior counted as
-/// `tether`'s cost estimate: the declared prior counted as `weight` observations (default
-/// [`PRIOR_WEIGHT`]), plus every cost observed so far (fuel units).
+/// `tether`'s running estimate of a target's cost: the declared prior counted as `weight`
+/// observations (default [`PRIOR_WEIGHT`]), plus every cost observed so far (fuel units).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CostEstimate {
     prior: Option<f64>,
