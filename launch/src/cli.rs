@@ -284,6 +284,11 @@ pub struct SweepArgs {
     /// first target finishes) [default: the file's, else 4].
     #[arg(long, value_name = "N", conflicts_with = "merge")]
     pub tether_prior_weight: Option<f64>,
+    /// Abandonments of a target `tether` retries inside an ordinary segment before the paper's
+    /// retry on the target, for every mission (planner.tether_inline_retries, a whole number;
+    /// 0: on the target from the first) [default: the file's, else 1].
+    #[arg(long, value_name = "N", conflicts_with = "merge")]
+    pub tether_inline_retries: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,

@@ -110,6 +110,10 @@ pub const TETHER_PATIENCE_SHARE: f64 = 0.25;
 /// (docs/policies.md, "a heavier prior").
 pub const PRIOR_WEIGHT: f64 = 4.0;
 
+/// Abandonments of a target `tether` retries inside an ordinary segment before the paper's
+/// retry on the target itself (`planner.tether_inline_retries`; docs/policies.md, rule 8).
+pub const TETHER_INLINE_RETRIES: u32 = 1;
+
 /// Before `tether` moves the site on, it predicts the time to a point a few tanks ahead from
 /// each site it could choose (the current one, and the furthest on each leg it may move to)
 /// and moves the site less far, or not at all, only when that is predicted this share of the
@@ -150,6 +154,10 @@ pub struct PlannerParams {
     /// (default [`PRIOR_WEIGHT`]; 0: the prior only until the first target
     /// finishes).
     pub tether_prior_weight: Option<f64>,
+    /// Abandonments of a target that `tether` retries inside an ordinary segment before the
+    /// paper's retry on the target (a whole number; default [`TETHER_INLINE_RETRIES`]; 0: the
+    /// paper's retry from the first).
+    pub tether_inline_retries: Option<f64>,
 }
 
 #[derive(Debug, Error, PartialEq)]
@@ -165,6 +173,11 @@ pub enum PolicyError {
          (planner.expected_cost) to derive it from"
     )]
     NoReserve,
+    #[error(
+        "planner.tether_inline_retries (--tether-inline-retries) must be a whole number of \
+         abandonments, got {0}"
+    )]
+    InlineRetries(f64),
     #[error("the oracle gave {got} costs for {want} targets")]
     OracleSize { got: usize, want: usize },
 }
@@ -205,6 +218,13 @@ impl PlannerParams {
         self.tether_prior_weight.unwrap_or(PRIOR_WEIGHT)
     }
 
+    /// Abandonments of a target retried inside an ordinary segment, declared or the default
+    /// [`TETHER_INLINE_RETRIES`].
+    pub fn tether_inline_retries(&self) -> u32 {
+        self.tether_inline_retries
+            .map_or(TETHER_INLINE_RETRIES, |n| n as u32)
+    }
+
     /// The reserve `reserve` budgets per target: declared, else twice the expected cost.
     pub fn reserve(&self) -> Option<f64> {
         self.reserve_per_target
@@ -213,6 +233,11 @@ impl PlannerParams {
 
     /// What the declaration must hold: `reserve` needs its reserve (or a prior to derive it).
     pub fn check_declared(&self) -> Result<(), PolicyError> {
+        if let Some(n) = self.tether_inline_retries
+            && !(n >= 0.0 && n.fract() == 0.0 && n <= u32::MAX as f64)
+        {
+            return Err(PolicyError::InlineRetries(n));
+        }
         match self.policy {
             Policy::Reserve if self.reserve().is_none() => Err(PolicyError::NoReserve),
             _ => Ok(()),

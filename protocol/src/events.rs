@@ -133,6 +133,9 @@ pub enum Event {
         /// Observed targets `tether` counts its declared prior as, if declared.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         tether_prior_weight: Option<f64>,
+        /// Abandonments `tether` retries inside an ordinary segment, if declared.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tether_inline_retries: Option<f64>,
         /// The UGV is a robot outside tether (`--ugv external`): its poses are its odometry.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         external_ugv: bool,

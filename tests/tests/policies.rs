@@ -189,6 +189,8 @@ fn bad_policy_input_is_a_usage_error() {
         "--tether-patience=NaN",
         "--tether-lookahead=-3",
         "--tether-prior-weight=inf",
+        "--tether-inline-retries=-1",
+        "--tether-inline-retries=0.5",
     ] {
         let o = tether!(&["sim", "scenarios/paper.toml", flag]);
         assert_eq!(o.status.code(), Some(2), "{flag}");
@@ -200,6 +202,7 @@ fn bad_policy_input_is_a_usage_error() {
         "tether_patience",
         "tether_lookahead",
         "tether_prior_weight",
+        "tether_inline_retries",
     ] {
         let bad = write(
             &format!("bad-{field}.toml"),
@@ -213,6 +216,88 @@ fn bad_policy_input_is_a_usage_error() {
             stderr(&o)
         );
     }
+    let bad = write(
+        "bad-inline-retries.toml",
+        &format!("{base}\n[planner]\ntether_inline_retries = 1.5\n"),
+    );
+    let o = tether!(&["sim", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    let line = base.lines().count() + 3;
+    assert!(
+        e.contains("planner.tether_inline_retries")
+            && e.contains("whole number")
+            && e.contains(&format!(":{line}:")),
+        "{e}"
+    );
+}
+
+/// A study mission (capacity 50, UGV at 0.6 m/s) on which `tether` abandons a target once.
+const ONE_ABANDONMENT: &str = r#"name = "one-abandonment"
+seed = 2761556938970455618
+depot = [25.0, 25.0]
+
+[area]
+width = 50.0
+height = 50.0
+
+[uav]
+speed = 2.0
+fuel_capacity = 50.0
+fuel_per_metre = 1.0
+refuel_time = 10.0
+
+[ugv]
+speed = 0.6
+turn_rate = 0.4
+heading = 0.0
+
+[targets]
+random = 10
+
+[processing]
+model = "uniform"
+min = 2.083333333333333
+max = 12.5
+on_abandon = "restart"
+
+[planner]
+policy = "tether"
+expected_cost = 7.291666666666666
+
+[sim]
+dt = 0.1
+max_time = 4838.0
+"#;
+
+/// Rule 8: `tether` retries a target it abandoned as the first target of its next ordinary
+/// segment, where the paper's rule (`--tether-inline-retries 0`) gives it a segment of its own
+/// that lands on the target (a `site_update` with reason `retry`): one landing fewer here
+/// (203.7 s against 218.4 s when written). Both logs pass the checker, and `mission_start`
+/// records the setting only when given.
+#[test]
+fn tether_retries_an_abandoned_target_inside_its_next_segment() {
+    let scenario = write("one-abandonment.toml", ONE_ABANDONMENT);
+    let scenario = scenario.to_str().unwrap();
+    let retries = |log: &str| log.matches(r#""reason":"retry""#).count();
+    let abandoned = |log: &str| log.matches(r#""kind":"processing_abandoned""#).count();
+    let (inline, log) = fly_checked(scenario, "inline-default.jsonl", &[]);
+    assert!(abandoned(&log) >= 1 && retries(&log) == 0, "{log}");
+    assert!(
+        !log.lines()
+            .next()
+            .unwrap()
+            .contains("tether_inline_retries")
+    );
+    let (paper_rule, log) = fly_checked(
+        scenario,
+        "inline-0.jsonl",
+        &["--tether-inline-retries", "0"],
+    );
+    assert!(abandoned(&log) >= 1 && retries(&log) >= 1, "{log}");
+    let start = log.lines().next().unwrap();
+    assert!(start.contains(r#""tether_inline_retries":0.0"#), "{start}");
+    assert!(inline < paper_rule, "{inline} s against {paper_rule} s");
 }
 
 /// Flies `scenario` with `extra` flags, its log written to `name` in the test's folder; the
@@ -235,8 +320,11 @@ fn fly_checked(scenario: &str, name: &str, extra: &[&str]) -> (f64, String) {
 /// off, the settings given are recorded in `mission_start`, and every log passes the checker.
 #[test]
 fn tether_moves_its_site_on_and_back_by_default_and_its_logs_check() {
+    // Rules 4 and 5 alone: rule 8 (the retry inside the next segment) is held at the paper's
+    // retry, because with rule 4 off the early deferral it relies on is gone (docs/policies.md,
+    // rule 8).
     let fly = |name: &str, extra: &[&str]| {
-        let mut args = vec!["--policy", "tether"];
+        let mut args = vec!["--policy", "tether", "--tether-inline-retries", "0"];
         args.extend_from_slice(extra);
         fly_checked("scenarios/paper.toml", name, &args)
     };

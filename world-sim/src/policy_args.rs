@@ -50,6 +50,11 @@ pub struct PolicyArgs {
     /// (overrides planner.tether_prior_weight; default 4).
     #[arg(long, value_name = "N")]
     pub tether_prior_weight: Option<f64>,
+    /// Abandonments of a target `tether` retries inside an ordinary segment before the paper's
+    /// retry on the target itself, a whole number; 0 retries on the target from the first
+    /// (overrides planner.tether_inline_retries; default 1).
+    #[arg(long, value_name = "N")]
+    pub tether_inline_retries: Option<f64>,
 }
 
 impl PolicyArgs {
@@ -94,6 +99,12 @@ impl PolicyArgs {
                 "number of targets",
                 self.tether_prior_weight,
                 &mut p.tether_prior_weight,
+            ),
+            (
+                "--tether-inline-retries",
+                "whole number of abandonments",
+                self.tether_inline_retries,
+                &mut p.tether_inline_retries,
             ),
             (
                 "--expected-cost",
@@ -150,6 +161,9 @@ impl PolicyArgs {
         }
         if let Some(x) = self.tether_prior_weight {
             out.extend(["--tether-prior-weight".to_string(), x.to_string()]);
+        }
+        if let Some(x) = self.tether_inline_retries {
+            out.extend(["--tether-inline-retries".to_string(), x.to_string()]);
         }
         out
     }

@@ -141,6 +141,7 @@ struct RawPlanner {
     tether_patience: Option<Spanned<f64>>,
     tether_lookahead: Option<Spanned<f64>>,
     tether_prior_weight: Option<Spanned<f64>>,
+    tether_inline_retries: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -541,6 +542,11 @@ fn read_planner(cx: &Ctx<'_>, raw: Option<&RawPlanner>) -> Result<PlannerParams,
     }
     if let Some(v) = &raw.tether_prior_weight {
         p.tether_prior_weight = Some(cx.non_negative("planner.tether_prior_weight", v)?);
+    }
+    if let Some(v) = &raw.tether_inline_retries {
+        p.tether_inline_retries = Some(cx.non_negative("planner.tether_inline_retries", v)?);
+        p.check_declared()
+            .map_err(|e| cx.err(Some(v.span()), e.to_string()))?;
     }
     Ok(p)
 }

@@ -273,6 +273,7 @@ impl World {
                 tether_patience: p.planner.tether_patience,
                 tether_lookahead: p.planner.tether_lookahead,
                 tether_prior_weight: p.planner.tether_prior_weight,
+                tether_inline_retries: p.planner.tether_inline_retries,
                 external_ugv: self.external_ugv,
             },
         );

@@ -104,7 +104,7 @@ pub struct Fixed {
     pub prior: Prior,
     /// The base file's `seed`, mixed into every mission's seed (`None` for the built-in square).
     pub base_seed: Option<u64>,
-    /// `planner.tether_margin`, `tether_extend`, `tether_shorten`, `tether_patience`, `tether_lookahead` and `tether_prior_weight` for
+    /// `planner.tether_margin`, `tether_extend`, `tether_shorten`, `tether_patience`, `tether_lookahead`, `tether_prior_weight` and `tether_inline_retries` for
     /// every mission (`--tether-margin`, `--tether-extend`, ...; `None`: the file's, or the
     /// default). Not in the seed: an ablation
     /// flies the same missions.
@@ -123,6 +123,8 @@ pub struct TetherKnobs {
     pub lookahead: Option<f64>,
     /// observed targets
     pub prior_weight: Option<f64>,
+    /// abandonments (a whole number)
+    pub inline_retries: Option<f64>,
 }
 
 impl TetherKnobs {
@@ -138,6 +140,11 @@ impl TetherKnobs {
                 "tether_prior_weight",
                 "--tether-prior-weight",
                 self.prior_weight,
+            ),
+            (
+                "tether_inline_retries",
+                "--tether-inline-retries",
+                self.inline_retries,
             ),
         ]
         .into_iter()

@@ -265,6 +265,7 @@ pub fn grid_with_priors(
             patience: args.tether_patience,
             lookahead: args.tether_lookahead,
             prior_weight: args.tether_prior_weight,
+            inline_retries: args.tether_inline_retries,
         },
     };
     check_fixed(&fixed)?;
@@ -295,6 +296,13 @@ fn check_fixed(f: &Fixed) -> Result<(), String> {
         if !(v.is_finite() && v >= 0.0) {
             return Err(format!("{flag} must be a non-negative number, got {v}"));
         }
+    }
+    if let Some(n) = f.tether.inline_retries
+        && n.fract() != 0.0
+    {
+        return Err(format!(
+            "--tether-inline-retries must be a whole number of abandonments, got {n}"
+        ));
     }
     if let Prior::Bias(b) = f.prior
         && !(b.is_finite() && b >= 0.0)

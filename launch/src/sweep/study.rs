@@ -78,6 +78,9 @@ pub struct GridAxes {
     /// `--tether-prior-weight` (observed targets); absent when not given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tether_prior_weight: Option<f64>,
+    /// `--tether-inline-retries` (abandonments); absent when not given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tether_inline_retries: Option<f64>,
 }
 
 impl Study {
@@ -113,6 +116,7 @@ impl Study {
                 tether_patience: g.fixed.tether.patience,
                 tether_lookahead: g.fixed.tether.lookahead,
                 tether_prior_weight: g.fixed.tether.prior_weight,
+                tether_inline_retries: g.fixed.tether.inline_retries,
             },
             seeds: g.seeds,
             shard: (shard != Shard::WHOLE).then(|| format!("{}/{}", shard.k, shard.n)),

@@ -10,6 +10,8 @@ pub(super) struct CostLearner {
     estimate: CostEstimate,
     /// Ticks spent processing each target in its current attempt (restart) or in all (resume).
     processing_ticks: Vec<u32>,
+    /// What each target's abandoned attempts proved it costs at least (fuel units).
+    floor: Vec<f64>,
     /// The estimate the current plan was cut with.
     cut_estimate: f64,
 }
@@ -22,6 +24,7 @@ impl CostLearner {
                 params.planner.tether_prior_weight(),
             ),
             processing_ticks: vec![0; params.targets.len()],
+            floor: vec![0.0; params.targets.len()],
             cut_estimate: params.planner.expected_cost.unwrap_or(0.0),
         }
     }
@@ -38,10 +41,17 @@ impl CostLearner {
     }
 
     /// `target` was abandoned: under `restart` its next attempt starts from nothing.
-    pub fn abandoned(&mut self, target: usize, rule: AbandonRule) {
+    pub fn abandoned(&mut self, target: usize, rule: AbandonRule, burn: f64) {
         if rule == AbandonRule::Restart {
-            self.processing_ticks[target] = 0;
+            let burnt = std::mem::take(&mut self.processing_ticks[target]) as f64 * burn;
+            self.floor[target] = self.floor[target].max(burnt);
         }
+    }
+
+    /// Fuel units `target` is known to cost at least: the most an abandoned attempt burnt
+    /// under `restart` (0 when none was abandoned, or under `resume`, whose progress is kept).
+    pub fn floor(&self, target: usize) -> f64 {
+        self.floor[target]
     }
 
     /// Fuel units to budget for a target not yet processed.
@@ -57,5 +67,38 @@ impl CostLearner {
     /// The plan ahead is now cut with the current estimate.
     pub fn cut(&mut self) {
         self.cut_estimate = self.mean();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::paper_like;
+    use nalgebra::Point2;
+
+    fn ticks(learner: &mut CostLearner, target: usize, n: u32) {
+        for _ in 0..n {
+            learner.processing(target);
+        }
+    }
+
+    #[test]
+    fn an_abandoned_attempt_bounds_the_cost_under_restart_only() {
+        let params = paper_like(vec![Point2::new(5.0, 5.0), Point2::new(9.0, 9.0)]);
+        let mut learner = CostLearner::new(&params);
+        ticks(&mut learner, 0, 30);
+        learner.abandoned(0, AbandonRule::Restart, 0.1);
+        assert!((learner.floor(0) - 3.0).abs() < 1e-9);
+        // A shorter later attempt does not lower what the first proved.
+        ticks(&mut learner, 0, 10);
+        learner.abandoned(0, AbandonRule::Restart, 0.1);
+        assert!((learner.floor(0) - 3.0).abs() < 1e-9);
+        // Under resume the attempt's progress is kept, and no floor is set.
+        ticks(&mut learner, 1, 30);
+        learner.abandoned(1, AbandonRule::Resume, 0.1);
+        assert_eq!(learner.floor(1), 0.0);
+        ticks(&mut learner, 1, 20);
+        learner.finished(1, 0.1);
+        assert!((learner.mean() - 5.0).abs() < 1e-9);
     }
 }

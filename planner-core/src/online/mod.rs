@@ -23,7 +23,7 @@ use crate::ugv_bound::ugv_worst_time_to_site;
 use crate::geometry::Pose;
 use crate::params::{AbandonRule, MissionParams};
 use crate::plan::Plan;
-use crate::policy::{Policy, cap_budget, hop_limit};
+use crate::policy::{MAX_BUDGET_SHARE, Policy, cap_budget, hop_limit};
 use crate::segment::segment_from;
 use cursor::SegmentCursor;
 use learner::CostLearner;
@@ -464,7 +464,8 @@ impl OnlinePlanner {
         self.deviated = true;
         self.defer(0..self.cursor.in_segment(), events);
         self.abandoned[target] += 1;
-        self.learner.abandoned(target, self.params.on_abandon);
+        self.learner
+            .abandoned(target, self.params.on_abandon, self.ticks.burn);
         if self.dedicated {
             self.dedicated_failures[target] += 1;
         }
@@ -550,7 +551,7 @@ impl OnlinePlanner {
             .cursor
             .remaining
             .front()
-            .is_some_and(|&t| self.abandoned[t] > 0);
+            .is_some_and(|&t| self.retries_on_target(t));
         if !retry && self.policy == Policy::Tether {
             self.recut_if_stale(x);
         }
@@ -692,6 +693,26 @@ impl OnlinePlanner {
         true
     }
 
+    /// Whether the abandoned `target` is retried on the target itself (the paper's retry: the
+    /// UGV drives there and the UAV lands where it processed) rather than as the first target
+    /// of an ordinary segment. `tether` retries inside a segment for its first
+    /// `planner.tether_inline_retries` abandonments, unless the attempts already burnt so much
+    /// that its budget from them would pass the cap of one target's budget: such a target may
+    /// need the whole tank, which only the retry on the target gives it (docs/policies.md,
+    /// rule 8).
+    fn retries_on_target(&self, target: usize) -> bool {
+        let abandoned = self.abandoned[target];
+        if abandoned == 0 {
+            return false;
+        }
+        if self.policy != Policy::Tether || abandoned > self.params.planner.tether_inline_retries()
+        {
+            return true;
+        }
+        let floor = self.learner.floor(target) * self.params.planner.tether_margin();
+        floor > MAX_BUDGET_SHARE * self.params.uav.usable_fuel()
+    }
+
     /// Fuel units a `tether` cut budgets for one target: the estimate times the margin, capped
     /// as Phase 1's budgets are.
     fn target_budget(&self) -> f64 {
@@ -699,15 +720,18 @@ impl OnlinePlanner {
         cap_budget(&self.params, vec![expected])[0]
     }
 
-    /// The budgets (scenario order) of a `tether` cut of `order`: [`Self::target_budget`] for
-    /// each of its targets, nothing for the others.
+    /// The budgets (scenario order) of a `tether` cut of `order`: the margin times the
+    /// estimate for each of its targets, or times what an abandoned attempt burnt where that is
+    /// more (a known floor on the target's cost), capped as Phase 1's budgets are; nothing for
+    /// the others.
     fn cut_budget(&self, order: &[usize]) -> Vec<f64> {
+        let margin = self.params.planner.tether_margin();
+        let mean = self.learner.mean();
         let mut budget = vec![0.0; self.params.targets.len()];
-        let b = self.target_budget();
         for &t in order {
-            budget[t] = b;
+            budget[t] = mean.max(self.learner.floor(t)) * margin;
         }
-        budget
+        cap_budget(&self.params, budget)
     }
 
     /// `tether`: cuts the remaining tour afresh from `x` (where the UAV sits on the UGV), with
