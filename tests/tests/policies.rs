@@ -232,43 +232,42 @@ fn bad_policy_input_is_a_usage_error() {
     );
 }
 
-/// A study mission (capacity 50, UGV at 0.6 m/s) on which `tether` abandons a target once.
-const ONE_ABANDONMENT: &str = r#"name = "one-abandonment"
-seed = 2761556938970455618
+/// A capacity-50 mission of the study's square (`tether sweep --write-scenarios` writes the
+/// same): the paper's UAV, a UGV at `ugv_speed` m/s, `targets` random targets drawn from
+/// `seed`, uniform costs with their mean declared, flown by `tether` at the study's 0.1 s tick.
+fn study_mission(name: &str, seed: u64, ugv_speed: f64, targets: usize, max_time: f64) -> String {
+    format!(
+        r#"name = "{name}"
+seed = {seed}
 depot = [25.0, 25.0]
-
 [area]
 width = 50.0
 height = 50.0
-
 [uav]
 speed = 2.0
 fuel_capacity = 50.0
 fuel_per_metre = 1.0
 refuel_time = 10.0
-
 [ugv]
-speed = 0.6
+speed = {ugv_speed:?}
 turn_rate = 0.4
 heading = 0.0
-
 [targets]
-random = 10
-
+random = {targets}
 [processing]
 model = "uniform"
 min = 2.083333333333333
 max = 12.5
 on_abandon = "restart"
-
 [planner]
 policy = "tether"
 expected_cost = 7.291666666666666
-
 [sim]
 dt = 0.1
-max_time = 4838.0
-"#;
+max_time = {max_time:?}
+"#
+    )
+}
 
 /// Rule 8: `tether` retries a target it abandoned as the first target of its next ordinary
 /// segment, where the paper's rule (`--tether-inline-retries 0`) gives it a segment of its own
@@ -277,7 +276,9 @@ max_time = 4838.0
 /// records the setting only when given.
 #[test]
 fn tether_retries_an_abandoned_target_inside_its_next_segment() {
-    let scenario = write("one-abandonment.toml", ONE_ABANDONMENT);
+    // One of the study's missions on which `tether` abandons a target once.
+    let mission = study_mission("one-abandonment", 2761556938970455618, 0.6, 10, 4838.0);
+    let scenario = write("one-abandonment.toml", &mission);
     let scenario = scenario.to_str().unwrap();
     let retries = |log: &str| log.matches(r#""reason":"retry""#).count();
     let abandoned = |log: &str| log.matches(r#""kind":"processing_abandoned""#).count();
@@ -385,38 +386,8 @@ fn tether_moves_its_site_on_and_back_by_default_and_its_logs_check() {
 /// the look ahead lands sooner (721.6 s against 730.5 s when written).
 #[test]
 fn tether_looks_ahead_before_moving_its_site_on_where_the_ugv_is_slow() {
-    let scenario = write(
-        "slow-ugv.toml",
-        r#"name = "slow-ugv"
-seed = 966882608992491936
-depot = [25.0, 25.0]
-[area]
-width = 50.0
-height = 50.0
-[uav]
-speed = 2.0
-fuel_capacity = 50.0
-fuel_per_metre = 1.0
-refuel_time = 10.0
-[ugv]
-speed = 0.4
-turn_rate = 0.4
-heading = 0.0
-[targets]
-random = 40
-[processing]
-model = "uniform"
-min = 2.083333333333333
-max = 12.5
-on_abandon = "restart"
-[planner]
-policy = "tether"
-expected_cost = 7.291666666666666
-[sim]
-dt = 0.1
-max_time = 8550.0
-"#,
-    );
+    let mission = study_mission("slow-ugv", 966882608992491936, 0.4, 40, 8550.0);
+    let scenario = write("slow-ugv.toml", &mission);
     let fly = |name: &str, extra: &[&str]| fly_checked(scenario.to_str().unwrap(), name, extra);
     let extends = |log: &str| -> Vec<String> {
         log.lines()
