@@ -231,12 +231,21 @@ impl PlannerParams {
             .or(self.expected_cost.map(|c| 2.0 * c))
     }
 
-    /// What the declaration must hold: `reserve` needs its reserve (or a prior to derive it).
+    /// A declared `tether_inline_retries` must count abandonments: a whole number from 0 to
+    /// `u32::MAX`.
+    pub fn check_inline_retries(n: f64) -> Result<(), PolicyError> {
+        if n >= 0.0 && n.fract() == 0.0 && n <= u32::MAX as f64 {
+            Ok(())
+        } else {
+            Err(PolicyError::InlineRetries(n))
+        }
+    }
+
+    /// What the declaration must hold: `reserve` needs its reserve (or a prior to derive it),
+    /// and a declared `tether_inline_retries` is a whole number.
     pub fn check_declared(&self) -> Result<(), PolicyError> {
-        if let Some(n) = self.tether_inline_retries
-            && !(n >= 0.0 && n.fract() == 0.0 && n <= u32::MAX as f64)
-        {
-            return Err(PolicyError::InlineRetries(n));
+        if let Some(n) = self.tether_inline_retries {
+            Self::check_inline_retries(n)?;
         }
         match self.policy {
             Policy::Reserve if self.reserve().is_none() => Err(PolicyError::NoReserve),

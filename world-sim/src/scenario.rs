@@ -544,9 +544,10 @@ fn read_planner(cx: &Ctx<'_>, raw: Option<&RawPlanner>) -> Result<PlannerParams,
         p.tether_prior_weight = Some(cx.non_negative("planner.tether_prior_weight", v)?);
     }
     if let Some(v) = &raw.tether_inline_retries {
-        p.tether_inline_retries = Some(cx.non_negative("planner.tether_inline_retries", v)?);
-        p.check_declared()
+        let n = cx.non_negative("planner.tether_inline_retries", v)?;
+        PlannerParams::check_inline_retries(n)
             .map_err(|e| cx.err(Some(v.span()), e.to_string()))?;
+        p.tether_inline_retries = Some(n);
     }
     Ok(p)
 }

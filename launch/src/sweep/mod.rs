@@ -297,12 +297,8 @@ fn check_fixed(f: &Fixed) -> Result<(), String> {
             return Err(format!("{flag} must be a non-negative number, got {v}"));
         }
     }
-    if let Some(n) = f.tether.inline_retries
-        && n.fract() != 0.0
-    {
-        return Err(format!(
-            "--tether-inline-retries must be a whole number of abandonments, got {n}"
-        ));
+    if let Some(n) = f.tether.inline_retries {
+        planner_core::PlannerParams::check_inline_retries(n).map_err(|e| e.to_string())?;
     }
     if let Prior::Bias(b) = f.prior
         && !(b.is_finite() && b >= 0.0)
