@@ -3,7 +3,8 @@
 use crate::cli::PlanArgs;
 use crate::exit::{CliError, EXIT_OK};
 use crate::input::load_scenario;
-use planner_core::policy::{Oracle, phase1_budget, phase1_plan};
+use planner_core::online::flyable_phase1;
+use planner_core::policy::{Oracle, phase1_budget};
 use planner_core::{Plan, SegmentOptions};
 use world_sim::Scenario;
 
@@ -18,18 +19,18 @@ pub fn run(args: &PlanArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError
     let oracle = scenario.draw_costs();
     let fail =
         |e: planner_core::PlanError| CliError::Input(format!("{}: {e}", args.scenario.display()));
-    let budget = phase1_budget(&scenario.params, Some(&oracle))
-        .map_err(|e| fail(planner_core::PlanError::from(e)))?;
-    let plan = phase1_plan(
+    // What `sim` and `run` refuse is refused here too, with their error: a plan the online
+    // planner cannot fly.
+    let plan = flyable_phase1(
         &scenario.params,
         options,
         scenario.sim.dt,
         Some(Oracle::costs(&oracle)),
+        None,
     )
     .map_err(fail)?;
-    // What `sim` and `run` refuse is refused here too: a plan the online planner cannot fly.
-    planner_core::online::check_first_take_off(&scenario.params, &plan, scenario.sim.dt)
-        .map_err(fail)?;
+    let budget = phase1_budget(&scenario.params, Some(&oracle))
+        .map_err(|e| fail(planner_core::PlanError::from(e)))?;
     let budgets = segment_budgets(&plan, &budget);
     if args.json {
         writeln!(out, "{}", plan_json(&plan, &budgets))?;

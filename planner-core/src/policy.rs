@@ -135,9 +135,14 @@ pub fn hop_limit(policy: Policy, dt: f64) -> HopLimit {
     }
 }
 
-/// Caps every budget at [`MAX_BUDGET_SHARE`] of the usable tank (negative or NaN read as 0).
+/// Fuel units: the most one target's budget may be, [`MAX_BUDGET_SHARE`] of the usable tank.
+pub fn budget_cap(params: &MissionParams) -> f64 {
+    MAX_BUDGET_SHARE * params.uav.usable_fuel()
+}
+
+/// Caps every budget at [`budget_cap`] (negative or NaN read as 0).
 pub fn cap_budget(params: &MissionParams, mut budget: Vec<f64>) -> Vec<f64> {
-    let cap = MAX_BUDGET_SHARE * params.uav.usable_fuel();
+    let cap = budget_cap(params);
     for b in &mut budget {
         *b = if b.is_finite() {
             b.clamp(0.0, cap)

@@ -1,7 +1,7 @@
 //! The UAV agent's state machine: see the crate documentation.
 
 use planner_core::online::{OnlinePlanner, UgvReport};
-use planner_core::policy::{Oracle, phase1_plan_on};
+use planner_core::policy::Oracle;
 use planner_core::{Plan, PlanError, SegmentOptions};
 use protocol::{MissionSpec, SiteUpdate, UavCommand, UavObservation, UgvStatus};
 
@@ -33,7 +33,7 @@ impl UavAgent {
     }
 
     /// As [`UavAgent::with_oracle`], on the TSP tour its seed gives when the caller has already
-    /// solved it (`planner_core::policy::phase1_plan_on`): the in-process engine of a study.
+    /// solved it (`planner_core::online::flyable_phase1`): the in-process engine of a study.
     pub fn with_tour(
         spec: MissionSpec,
         dt: f64,
@@ -41,13 +41,11 @@ impl UavAgent {
         oracle: Option<Oracle>,
         tour: Option<&[usize]>,
     ) -> Result<Self, PlanError> {
-        planner_core::online::check_online(&spec, dt)?;
         let options = SegmentOptions {
             seed,
             tsp_kicks: None,
         };
-        let phase1 = phase1_plan_on(&spec, options, dt, oracle, tour)?;
-        planner_core::online::check_first_take_off(&spec, &phase1, dt)?;
+        let phase1 = planner_core::online::flyable_phase1(&spec, options, dt, oracle, tour)?;
         Ok(Self {
             planner: OnlinePlanner::new(spec, phase1.clone(), dt),
             phase1,

@@ -23,7 +23,7 @@ use crate::ugv_bound::ugv_worst_time_to_site;
 use crate::geometry::Pose;
 use crate::params::{AbandonRule, MissionParams};
 use crate::plan::Plan;
-use crate::policy::{MAX_BUDGET_SHARE, Policy, cap_budget, hop_limit};
+use crate::policy::{Oracle, Policy, budget_cap, cap_budget, hop_limit, phase1_plan_on};
 use crate::segment::segment_from;
 use cursor::SegmentCursor;
 use learner::CostLearner;
@@ -63,18 +63,33 @@ pub fn check_online(params: &MissionParams, dt: f64) -> Result<(), crate::segmen
     Ok(())
 }
 
-/// Whether the online planner's first take-off finds a refuel site: [`check_online`], then the
-/// take-off itself, decided on a copy of the planner that flies `phase1` (the UAV landed on the
-/// UGV at the depot with a full tank, the UGV's report the one it starts from). The UGV's
-/// worst-case bound counts the radio's `max_delay` for the site to reach it and again for the
-/// age of its report, so a delay `check_online` admits can still leave no site within one tank;
-/// such a mission is refused up front rather than aborted at its first take-off.
+/// The Phase 1 plan the online planner flies, or why it cannot fly one: [`check_online`] first,
+/// then Phase 1 ([`phase1_plan_on`]), then [`check_first_take_off`]. Every command that flies
+/// or plans a mission goes through here, so they refuse the same missions with the same error.
+pub fn flyable_phase1(
+    params: &MissionParams,
+    options: crate::segment::SegmentOptions,
+    dt: f64,
+    oracle: Option<Oracle>,
+    tour: Option<&[usize]>,
+) -> Result<Plan, crate::segment::PlanError> {
+    check_online(params, dt)?;
+    let phase1 = phase1_plan_on(params, options, dt, oracle, tour)?;
+    check_first_take_off(params, &phase1, dt)?;
+    Ok(phase1)
+}
+
+/// Whether the online planner's first take-off finds a refuel site, decided on a copy of the
+/// planner that flies `phase1` (the UAV landed on the UGV at the depot with a full tank, the
+/// UGV's report the one it starts from). The UGV's worst-case bound counts the radio's
+/// `max_delay` for the site to reach it and again for the age of its report, so a delay
+/// [`check_online`] admits can still leave no site within one tank; such a mission is refused
+/// up front rather than aborted at its first take-off.
 pub fn check_first_take_off(
     params: &MissionParams,
     phase1: &Plan,
     dt: f64,
 ) -> Result<(), crate::segment::PlanError> {
-    check_online(params, dt)?;
     let mut planner = OnlinePlanner::new(params.clone(), phase1.clone(), dt);
     let view = UavView {
         tick: 0,
@@ -709,8 +724,7 @@ impl OnlinePlanner {
         {
             return true;
         }
-        let floor = self.learner.floor(target) * self.params.planner.tether_margin();
-        floor > MAX_BUDGET_SHARE * self.params.uav.usable_fuel()
+        self.learner.floor(target) * self.params.planner.tether_margin() > budget_cap(&self.params)
     }
 
     /// Fuel units a `tether` cut budgets for one target: the estimate times the margin, capped
