@@ -289,6 +289,11 @@ pub struct SweepArgs {
     /// 0: on the target from the first) [default: the file's, else 1].
     #[arg(long, value_name = "N", conflicts_with = "merge")]
     pub tether_inline_retries: Option<f64>,
+    /// Targets `tether` must see finish before the largest cost among them caps its budget per
+    /// target when it moves the site on, where no largest cost is declared, for every mission
+    /// (planner.tether_bound_after, a whole number; 0: no cap) [default: the file's, else 3].
+    #[arg(long, value_name = "N", conflicts_with = "merge")]
+    pub tether_bound_after: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,

@@ -114,6 +114,12 @@ pub const PRIOR_WEIGHT: f64 = 4.0;
 /// retry on the target itself (`planner.tether_inline_retries`; docs/policies.md, rule 8).
 pub const TETHER_INLINE_RETRIES: u32 = 1;
 
+/// Targets `tether` must have seen finish, when no largest cost is declared, before the largest
+/// cost among them bounds what it budgets per target when it moves the site on
+/// (`planner.tether_bound_after`; docs/policies.md, rule 9). Chosen on the tuning grids, where
+/// 1 to 3 do about as well and 5 and 10 slightly worse.
+pub const TETHER_BOUND_AFTER: u32 = 3;
+
 /// Before `tether` moves the site on, it predicts the time to a point a few tanks ahead from
 /// each site it could choose (the current one, and the furthest on each leg it may move to)
 /// and moves the site less far, or not at all, only when that is predicted this share of the
@@ -158,6 +164,10 @@ pub struct PlannerParams {
     /// paper's retry on the target (a whole number; default [`TETHER_INLINE_RETRIES`]; 0: the
     /// paper's retry from the first).
     pub tether_inline_retries: Option<f64>,
+    /// Targets `tether` must see finish before the largest cost among them bounds its budget
+    /// per target when it moves the site on, if no largest cost is declared (a whole number;
+    /// default [`TETHER_BOUND_AFTER`]; 0: no bound, declared or seen).
+    pub tether_bound_after: Option<f64>,
 }
 
 #[derive(Debug, Error, PartialEq)]
@@ -173,11 +183,12 @@ pub enum PolicyError {
          (planner.expected_cost) to derive it from"
     )]
     NoReserve,
-    #[error(
-        "planner.tether_inline_retries (--tether-inline-retries) must be a whole number of \
-         abandonments, got {0}"
-    )]
-    InlineRetries(f64),
+    #[error("planner.{field} (--{flag}) must be a whole number of {what}, got {got}", flag = .field.replace('_', "-"))]
+    NotWhole {
+        field: &'static str,
+        what: &'static str,
+        got: f64,
+    },
     #[error("the oracle gave {got} costs for {want} targets")]
     OracleSize { got: usize, want: usize },
 }
@@ -231,21 +242,47 @@ impl PlannerParams {
             .or(self.expected_cost.map(|c| 2.0 * c))
     }
 
-    /// A declared `tether_inline_retries` must count abandonments: a whole number from 0 to
-    /// `u32::MAX`.
-    pub fn check_inline_retries(n: f64) -> Result<(), PolicyError> {
+    /// Targets that must finish before the largest cost seen bounds rule 9's budget, declared or
+    /// the default [`TETHER_BOUND_AFTER`]; 0: rule 9 off.
+    pub fn tether_bound_after(&self) -> u32 {
+        self.tether_bound_after
+            .map_or(TETHER_BOUND_AFTER, |n| n as u32)
+    }
+
+    /// The knobs that count things, as `(planner field, what they count)`: a declared value
+    /// must be a whole number (see [`PlannerParams::check_whole`]).
+    pub const WHOLE_KNOBS: [(&'static str, &'static str); 2] = [
+        ("tether_inline_retries", "abandonments"),
+        ("tether_bound_after", "finished targets"),
+    ];
+
+    /// A declared count (`field`, one of [`PlannerParams::WHOLE_KNOBS`]) must be a whole
+    /// number from 0 to `u32::MAX`.
+    pub fn check_whole(field: &'static str, n: f64) -> Result<(), PolicyError> {
         if n >= 0.0 && n.fract() == 0.0 && n <= u32::MAX as f64 {
-            Ok(())
-        } else {
-            Err(PolicyError::InlineRetries(n))
+            return Ok(());
         }
+        let what = Self::WHOLE_KNOBS
+            .iter()
+            .find(|(f, _)| *f == field)
+            .map_or("units", |(_, w)| *w);
+        Err(PolicyError::NotWhole {
+            field,
+            what,
+            got: n,
+        })
     }
 
     /// What the declaration must hold: `reserve` needs its reserve (or a prior to derive it),
-    /// and a declared `tether_inline_retries` is a whole number.
+    /// and the declared counts are whole numbers.
     pub fn check_declared(&self) -> Result<(), PolicyError> {
-        if let Some(n) = self.tether_inline_retries {
-            Self::check_inline_retries(n)?;
+        for (field, v) in [
+            ("tether_inline_retries", self.tether_inline_retries),
+            ("tether_bound_after", self.tether_bound_after),
+        ] {
+            if let Some(n) = v {
+                Self::check_whole(field, n)?;
+            }
         }
         match self.policy {
             Policy::Reserve if self.reserve().is_none() => Err(PolicyError::NoReserve),

@@ -10,8 +10,8 @@ use crate::optimum::{self, Optimum, OptimumOptions};
 use crate::params::MissionParams;
 use crate::plan::Plan;
 pub use crate::planner_params::{
-    PRIOR_WEIGHT, PlannerParams, Policy, PolicyError, TETHER_EXTEND, TETHER_INLINE_RETRIES,
-    TETHER_MARGIN, TETHER_PATIENCE_SHARE, TETHER_SHORTEN, UnknownPolicy,
+    PRIOR_WEIGHT, PlannerParams, Policy, PolicyError, TETHER_BOUND_AFTER, TETHER_EXTEND,
+    TETHER_INLINE_RETRIES, TETHER_MARGIN, TETHER_PATIENCE_SHARE, TETHER_SHORTEN, UnknownPolicy,
 };
 use crate::segment::{HopLimit, PlanError, SegmentOptions, segment_tour_limited, tsp_order};
 

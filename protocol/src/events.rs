@@ -136,6 +136,9 @@ pub enum Event {
         /// Abandonments `tether` retries inside an ordinary segment, if declared.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         tether_inline_retries: Option<f64>,
+        /// Targets `tether` must see finish before the largest seen caps its budget, if declared.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tether_bound_after: Option<f64>,
         /// The UGV is a robot outside tether (`--ugv external`): its poses are its odometry.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         external_ugv: bool,

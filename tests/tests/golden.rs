@@ -28,7 +28,7 @@ const GOLDENS: [(&str, &[&str], &str); 3] = [
             "--expected-cost",
             "7",
         ],
-        "e82ff572f4e56f4275bbb5c6317ef4f26617b9b24af49bf34cdbd862d89e9809",
+        "242509263c33fbf5cf23d60116d1699a0d2546b04230cf4a4523d5f4c1af1adf",
     ),
 ];
 

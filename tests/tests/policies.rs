@@ -191,6 +191,8 @@ fn bad_policy_input_is_a_usage_error() {
         "--tether-prior-weight=inf",
         "--tether-inline-retries=-1",
         "--tether-inline-retries=0.5",
+        "--tether-bound-after=-1",
+        "--tether-bound-after=2.5",
     ] {
         let o = tether!(&["sim", "scenarios/paper.toml", flag]);
         assert_eq!(o.status.code(), Some(2), "{flag}");
@@ -203,6 +205,7 @@ fn bad_policy_input_is_a_usage_error() {
         "tether_lookahead",
         "tether_prior_weight",
         "tether_inline_retries",
+        "tether_bound_after",
     ] {
         let bad = write(
             &format!("bad-{field}.toml"),
@@ -216,20 +219,22 @@ fn bad_policy_input_is_a_usage_error() {
             stderr(&o)
         );
     }
-    let bad = write(
-        "bad-inline-retries.toml",
-        &format!("{base}\n[planner]\ntether_inline_retries = 1.5\n"),
-    );
-    let o = tether!(&["sim", bad.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    let e = stderr(&o);
-    let line = base.lines().count() + 3;
-    assert!(
-        e.contains("planner.tether_inline_retries")
-            && e.contains("whole number")
-            && e.contains(&format!(":{line}:")),
-        "{e}"
-    );
+    for field in ["tether_inline_retries", "tether_bound_after"] {
+        let bad = write(
+            &format!("bad-whole-{field}.toml"),
+            &format!("{base}\n[planner]\n{field} = 1.5\n"),
+        );
+        let o = tether!(&["sim", bad.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{field}");
+        let e = stderr(&o);
+        let line = base.lines().count() + 3;
+        assert!(
+            e.contains(&format!("planner.{field}"))
+                && e.contains("whole number")
+                && e.contains(&format!(":{line}:")),
+            "{e}"
+        );
+    }
 }
 
 /// A capacity-50 mission of the study's square (`tether sweep --write-scenarios` writes the
@@ -272,7 +277,7 @@ max_time = {max_time:?}
 /// Rule 8: `tether` retries a target it abandoned as the first target of its next ordinary
 /// segment, where the paper's rule (`--tether-inline-retries 0`) gives it a segment of its own
 /// that lands on the target (a `site_update` with reason `retry`): one landing fewer here
-/// (203.7 s against 218.4 s when written). Both logs pass the checker, and `mission_start`
+/// (189.8 s against 221.5 s when written). Both logs pass the checker, and `mission_start`
 /// records the setting only when given.
 #[test]
 fn tether_retries_an_abandoned_target_inside_its_next_segment() {
@@ -299,6 +304,42 @@ fn tether_retries_an_abandoned_target_inside_its_next_segment() {
     let start = log.lines().next().unwrap();
     assert!(start.contains(r#""tether_inline_retries":0.0"#), "{start}");
     assert!(inline < paper_rule, "{inline} s against {paper_rule} s");
+}
+
+/// Rule 9: when `tether` moves its site on, it budgets no target ahead above the most one is
+/// believed to cost — the declared `reserve_per_target`, or with none the largest cost seen
+/// after three targets finished — where twice its estimate (14.6 units here) is more than any
+/// of these costs (at most 12.5). On this study mission that keeps one landing fewer than
+/// `--tether-bound-after 0` (5 stops and 189.8 s, against 6 and 203.7 s, when written), whether
+/// the largest is declared or seen; every log passes the checker, and `mission_start` records
+/// the setting only when given.
+#[test]
+fn tether_budgets_no_target_above_the_most_one_is_believed_to_cost() {
+    let mission = study_mission("bounded-costs", 2761556938970455618, 0.6, 10, 4838.0);
+    let scenario = write("bounded-costs.toml", &mission);
+    let scenario = scenario.to_str().unwrap();
+    let stops = |log: &str| log.matches(r#""kind":"refuel_start""#).count();
+    let (seen, log) = fly_checked(scenario, "bound-seen.jsonl", &[]);
+    assert!(!log.lines().next().unwrap().contains("tether_bound_after"));
+    let seen_stops = stops(&log);
+    let (declared, log) = fly_checked(
+        scenario,
+        "bound-declared.jsonl",
+        &["--reserve-per-target", "12.5"],
+    );
+    let declared_stops = stops(&log);
+    let (off, log) = fly_checked(scenario, "bound-off.jsonl", &["--tether-bound-after", "0"]);
+    let start = log.lines().next().unwrap();
+    assert!(start.contains(r#""tether_bound_after":0.0"#), "{start}");
+    let off_stops = stops(&log);
+    assert!(
+        seen_stops < off_stops && declared_stops < off_stops,
+        "stops: {seen_stops} seen, {declared_stops} declared, {off_stops} off"
+    );
+    assert!(
+        seen < off && declared < off,
+        "{seen} s seen, {declared} s declared, {off} s off"
+    );
 }
 
 /// Flies `scenario` with `extra` flags, its log written to `name` in the test's folder; the
@@ -373,7 +414,7 @@ fn tether_moves_its_site_on_and_back_by_default_and_its_logs_check() {
     );
     // Without a prior, either move alone shortens the paper mission, and both together beat
     // the move on alone (212.3 s both, 211.75 s the move back alone, 233.5 s the move on alone,
-    // 242.75 s neither, when written).
+    // 243.75 s neither, when written).
     assert!(
         no_extend < neither && no_shorten < neither && both < no_shorten,
         "{both} {no_extend} {no_shorten} {neither}"
@@ -383,7 +424,7 @@ fn tether_moves_its_site_on_and_back_by_default_and_its_logs_check() {
 /// `tether`'s look ahead (rule 7) on a slow UGV with a small tank, where it matters: by default
 /// it keeps some moves on shorter than the furthest, `--tether-lookahead 0` always takes the
 /// furthest (and `mission_start` records it), both logs pass the checker, and on this mission
-/// the look ahead lands sooner (721.6 s against 730.5 s when written).
+/// the look ahead lands sooner (721.9 s against 731.3 s when written).
 #[test]
 fn tether_looks_ahead_before_moving_its_site_on_where_the_ugv_is_slow() {
     let mission = study_mission("slow-ugv", 966882608992491936, 0.4, 40, 8550.0);
@@ -515,7 +556,7 @@ fn run_flies_a_policy_as_sim_does_and_draws_it() {
     assert!(std::fs::read(&run_log).unwrap() == std::fs::read(&sim_log).unwrap());
     let s = std::fs::read_to_string(&svg).unwrap();
     assert!(
-        s.contains("paper — policy tether — completed at t = 209.9 s"),
+        s.contains("paper — policy tether — completed at t = 206.9 s"),
         "{}",
         &s[..600]
     );
@@ -572,7 +613,7 @@ fn render_refuses_what_is_not_a_mission_log() {
 
 /// `--tether-prior-weight` reaches `tether`'s learner and `mission_start`: on the paper mission
 /// with the right prior, trusting it (a weight of 1,000 targets) or trusting it not at all past
-/// the first target (0) flies differently from the default's four (209.9 s; 207.15 s at 1,000
+/// the first target (0) flies differently from the default's four (206.95 s; 206.9 s at 1,000
 /// when written), and every log passes the checker.
 #[test]
 fn the_prior_weight_is_a_flag_the_learner_follows() {

@@ -55,6 +55,12 @@ pub struct PolicyArgs {
     /// (overrides planner.tether_inline_retries; default 1).
     #[arg(long, value_name = "N")]
     pub tether_inline_retries: Option<f64>,
+    /// Targets `tether` must see finish before the largest cost among them caps what it
+    /// budgets per target when it moves the site on, where no largest cost is declared
+    /// (planner.reserve_per_target caps it from the start), a whole number; 0 turns the cap
+    /// off (overrides planner.tether_bound_after; default 3).
+    #[arg(long, value_name = "N")]
+    pub tether_bound_after: Option<f64>,
 }
 
 impl PolicyArgs {
@@ -105,6 +111,12 @@ impl PolicyArgs {
                 "whole number of abandonments",
                 self.tether_inline_retries,
                 &mut p.tether_inline_retries,
+            ),
+            (
+                "--tether-bound-after",
+                "whole number of finished targets",
+                self.tether_bound_after,
+                &mut p.tether_bound_after,
             ),
             (
                 "--expected-cost",
@@ -164,6 +176,9 @@ impl PolicyArgs {
         }
         if let Some(x) = self.tether_inline_retries {
             out.extend(["--tether-inline-retries".to_string(), x.to_string()]);
+        }
+        if let Some(x) = self.tether_bound_after {
+            out.extend(["--tether-bound-after".to_string(), x.to_string()]);
         }
         out
     }

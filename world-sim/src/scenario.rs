@@ -142,6 +142,7 @@ struct RawPlanner {
     tether_lookahead: Option<Spanned<f64>>,
     tether_prior_weight: Option<Spanned<f64>>,
     tether_inline_retries: Option<Spanned<f64>>,
+    tether_bound_after: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -543,11 +544,24 @@ fn read_planner(cx: &Ctx<'_>, raw: Option<&RawPlanner>) -> Result<PlannerParams,
     if let Some(v) = &raw.tether_prior_weight {
         p.tether_prior_weight = Some(cx.non_negative("planner.tether_prior_weight", v)?);
     }
-    if let Some(v) = &raw.tether_inline_retries {
-        let n = cx.non_negative("planner.tether_inline_retries", v)?;
-        PlannerParams::check_inline_retries(n)
-            .map_err(|e| cx.err(Some(v.span()), e.to_string()))?;
-        p.tether_inline_retries = Some(n);
+    for (field, raw, slot) in [
+        (
+            "tether_inline_retries",
+            &raw.tether_inline_retries,
+            &mut p.tether_inline_retries,
+        ),
+        (
+            "tether_bound_after",
+            &raw.tether_bound_after,
+            &mut p.tether_bound_after,
+        ),
+    ] {
+        if let Some(v) = raw {
+            let n = cx.non_negative(&format!("planner.{field}"), v)?;
+            PlannerParams::check_whole(field, n)
+                .map_err(|e| cx.err(Some(v.span()), e.to_string()))?;
+            *slot = Some(n);
+        }
     }
     Ok(p)
 }

@@ -274,6 +274,7 @@ impl World {
                 tether_lookahead: p.planner.tether_lookahead,
                 tether_prior_weight: p.planner.tether_prior_weight,
                 tether_inline_retries: p.planner.tether_inline_retries,
+                tether_bound_after: p.planner.tether_bound_after,
                 external_ugv: self.external_ugv,
             },
         );

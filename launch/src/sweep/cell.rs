@@ -104,7 +104,7 @@ pub struct Fixed {
     pub prior: Prior,
     /// The base file's `seed`, mixed into every mission's seed (`None` for the built-in square).
     pub base_seed: Option<u64>,
-    /// `planner.tether_margin`, `tether_extend`, `tether_shorten`, `tether_patience`, `tether_lookahead`, `tether_prior_weight` and `tether_inline_retries` for
+    /// `planner.tether_margin`, `tether_extend`, `tether_shorten`, `tether_patience`, `tether_lookahead`, `tether_prior_weight`, `tether_inline_retries` and `tether_bound_after` for
     /// every mission (`--tether-margin`, `--tether-extend`, ...; `None`: the file's, or the
     /// default). Not in the seed: an ablation
     /// flies the same missions.
@@ -125,6 +125,8 @@ pub struct TetherKnobs {
     pub prior_weight: Option<f64>,
     /// abandonments (a whole number)
     pub inline_retries: Option<f64>,
+    /// finished targets (a whole number)
+    pub bound_after: Option<f64>,
 }
 
 impl TetherKnobs {
@@ -145,6 +147,11 @@ impl TetherKnobs {
                 "tether_inline_retries",
                 "--tether-inline-retries",
                 self.inline_retries,
+            ),
+            (
+                "tether_bound_after",
+                "--tether-bound-after",
+                self.bound_after,
             ),
         ]
         .into_iter()

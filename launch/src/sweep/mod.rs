@@ -266,6 +266,7 @@ pub fn grid_with_priors(
             lookahead: args.tether_lookahead,
             prior_weight: args.tether_prior_weight,
             inline_retries: args.tether_inline_retries,
+            bound_after: args.tether_bound_after,
         },
     };
     check_fixed(&fixed)?;
@@ -297,8 +298,13 @@ fn check_fixed(f: &Fixed) -> Result<(), String> {
             return Err(format!("{flag} must be a non-negative number, got {v}"));
         }
     }
-    if let Some(n) = f.tether.inline_retries {
-        planner_core::PlannerParams::check_inline_retries(n).map_err(|e| e.to_string())?;
+    for (field, v) in [
+        ("tether_inline_retries", f.tether.inline_retries),
+        ("tether_bound_after", f.tether.bound_after),
+    ] {
+        if let Some(n) = v {
+            planner_core::PlannerParams::check_whole(field, n).map_err(|e| e.to_string())?;
+        }
     }
     if let Prior::Bias(b) = f.prior
         && !(b.is_finite() && b >= 0.0)

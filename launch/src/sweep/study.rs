@@ -81,6 +81,9 @@ pub struct GridAxes {
     /// `--tether-inline-retries` (abandonments); absent when not given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tether_inline_retries: Option<f64>,
+    /// `--tether-bound-after` (finished targets); absent when not given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tether_bound_after: Option<f64>,
 }
 
 impl Study {
@@ -117,6 +120,7 @@ impl Study {
                 tether_lookahead: g.fixed.tether.lookahead,
                 tether_prior_weight: g.fixed.tether.prior_weight,
                 tether_inline_retries: g.fixed.tether.inline_retries,
+                tether_bound_after: g.fixed.tether.bound_after,
             },
             seeds: g.seeds,
             shard: (shard != Shard::WHOLE).then(|| format!("{}/{}", shard.k, shard.n)),

@@ -14,6 +14,10 @@ pub(super) struct CostLearner {
     floor: Vec<f64>,
     /// The estimate the current plan was cut with.
     cut_estimate: f64,
+    /// Fuel units: the most any target is known to cost, finished or proved by an abandonment.
+    largest: f64,
+    /// Targets finished.
+    finished: u32,
 }
 
 impl CostLearner {
@@ -26,6 +30,8 @@ impl CostLearner {
             processing_ticks: vec![0; params.targets.len()],
             floor: vec![0.0; params.targets.len()],
             cut_estimate: params.planner.expected_cost.unwrap_or(0.0),
+            largest: 0.0,
+            finished: 0,
         }
     }
 
@@ -36,8 +42,10 @@ impl CostLearner {
 
     /// `target` finished; each tick burnt `burn` fuel units.
     pub fn finished(&mut self, target: usize, burn: f64) {
-        let ticks = std::mem::take(&mut self.processing_ticks[target]);
-        self.estimate.observe(ticks as f64 * burn);
+        let cost = std::mem::take(&mut self.processing_ticks[target]) as f64 * burn;
+        self.estimate.observe(cost);
+        self.largest = self.largest.max(cost);
+        self.finished += 1;
     }
 
     /// `target` was abandoned: under `restart` its next attempt starts from nothing.
@@ -45,6 +53,7 @@ impl CostLearner {
         if rule == AbandonRule::Restart {
             let burnt = std::mem::take(&mut self.processing_ticks[target]) as f64 * burn;
             self.floor[target] = self.floor[target].max(burnt);
+            self.largest = self.largest.max(burnt);
         }
     }
 
@@ -52,6 +61,20 @@ impl CostLearner {
     /// under `restart` (0 when none was abandoned, or under `resume`, whose progress is kept).
     pub fn floor(&self, target: usize) -> f64 {
         self.floor[target]
+    }
+
+    /// Fuel units no target is believed to cost more than (rule 9 of docs/policies.md): the
+    /// larger of the `declared` largest cost and the most any target is known to cost; with
+    /// none declared, that most once `after` targets have finished. `None`: no bound yet, or
+    /// `after` is 0 (the rule off).
+    pub fn bound(&self, declared: Option<f64>, after: u32) -> Option<f64> {
+        if after == 0 {
+            return None;
+        }
+        match declared {
+            Some(d) => Some(d.max(self.largest)),
+            None => (self.finished >= after).then_some(self.largest),
+        }
     }
 
     /// Fuel units to budget for a target not yet processed.
@@ -100,5 +123,38 @@ mod tests {
         ticks(&mut learner, 1, 20);
         learner.finished(1, 0.1);
         assert!((learner.mean() - 5.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_bound_is_the_most_a_target_is_known_to_cost_or_the_declared_largest() {
+        let params = paper_like(vec![Point2::new(5.0, 5.0), Point2::new(9.0, 9.0)]);
+        let mut learner = CostLearner::new(&params);
+        // Declared: from the start, raised by what is seen; off at 0.
+        assert_eq!(learner.bound(Some(4.0), 3), Some(4.0));
+        assert_eq!(learner.bound(Some(4.0), 0), None);
+        // Not declared: only once `after` targets finished.
+        ticks(&mut learner, 0, 60);
+        learner.finished(0, 0.1);
+        assert_eq!(learner.bound(None, 2), None);
+        assert!(
+            learner
+                .bound(Some(4.0), 3)
+                .is_some_and(|b| (b - 6.0).abs() < 1e-9)
+        );
+        ticks(&mut learner, 1, 20);
+        learner.finished(1, 0.1);
+        assert!(
+            learner
+                .bound(None, 2)
+                .is_some_and(|b| (b - 6.0).abs() < 1e-9)
+        );
+        // An abandoned attempt proves its target costs more than it burnt.
+        ticks(&mut learner, 1, 90);
+        learner.abandoned(1, AbandonRule::Restart, 0.1);
+        assert!(
+            learner
+                .bound(None, 2)
+                .is_some_and(|b| (b - 9.0).abs() < 1e-9)
+        );
     }
 }

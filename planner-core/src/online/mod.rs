@@ -634,9 +634,7 @@ impl OnlinePlanner {
     ) {
         let x = view.position;
         let budget = self.ticks.reach(view.fuel);
-        let work = self
-            .ticks
-            .covering_fuel(self.learner.mean() * self.params.planner.tether_extend());
+        let work = self.ticks.covering_fuel(self.extend_budget());
         let planner = &self.params.planner;
         let patience = self
             .ticks
@@ -732,6 +730,21 @@ impl OnlinePlanner {
     fn target_budget(&self) -> f64 {
         let expected = self.learner.mean() * self.params.planner.tether_margin();
         cap_budget(&self.params, vec![expected])[0]
+    }
+
+    /// Fuel units rule 5 budgets for each target ahead it has not processed:
+    /// `planner.tether_extend` times the estimate, but no more than any target is believed to
+    /// cost (rule 9: the declared largest, `planner.reserve_per_target`, or the most seen).
+    fn extend_budget(&self) -> f64 {
+        let p = &self.params.planner;
+        let multiple = self.learner.mean() * p.tether_extend();
+        match self
+            .learner
+            .bound(p.reserve_per_target, p.tether_bound_after())
+        {
+            Some(b) => multiple.min(b.max(self.learner.mean())),
+            None => multiple,
+        }
     }
 
     /// The budgets (scenario order) of a `tether` cut of `order`: the margin times the
