@@ -116,8 +116,9 @@ pub const TETHER_INLINE_RETRIES: u32 = 1;
 
 /// Targets `tether` must have seen finish, when no largest cost is declared, before the largest
 /// cost among them bounds what it budgets per target when it moves the site on
-/// (`planner.tether_bound_after`; docs/policies.md, rule 9). Chosen on the tuning grids, where
-/// 1 to 3 do about as well and 5 and 10 slightly worse.
+/// (`planner.tether_bound_after`; docs/policies.md, rule 9): a single sample is a poor guess
+/// of the largest. Chosen on the tuning grids without a prior, where 1 and 3 do about as well
+/// and 10 slightly worse.
 pub const TETHER_BOUND_AFTER: u32 = 3;
 
 /// Before `tether` moves the site on, it predicts the time to a point a few tanks ahead from
