@@ -251,22 +251,21 @@ impl PlannerParams {
     }
 
     /// The knobs that count things, as `(planner field, what they count)`: a declared value
-    /// must be a whole number (see [`PlannerParams::check_whole`]).
-    pub const WHOLE_KNOBS: [(&'static str, &'static str); 2] = [
+    /// must be a whole number.
+    const WHOLE_KNOBS: [(&'static str, &'static str); 2] = [
         ("tether_inline_retries", "abandonments"),
         ("tether_bound_after", "finished targets"),
     ];
 
-    /// A declared count (`field`, one of [`PlannerParams::WHOLE_KNOBS`]) must be a whole
-    /// number from 0 to `u32::MAX`.
-    pub fn check_whole(field: &'static str, n: f64) -> Result<(), PolicyError> {
+    /// A declared value `n` of the planner field `field`: a knob that counts things (an entry
+    /// of `WHOLE_KNOBS`) must be a whole number from 0 to `u32::MAX`; any other passes.
+    pub fn check_knob(field: &str, n: f64) -> Result<(), PolicyError> {
+        let Some(&(field, what)) = Self::WHOLE_KNOBS.iter().find(|(f, _)| *f == field) else {
+            return Ok(());
+        };
         if n >= 0.0 && n.fract() == 0.0 && n <= u32::MAX as f64 {
             return Ok(());
         }
-        let what = Self::WHOLE_KNOBS
-            .iter()
-            .find(|(f, _)| *f == field)
-            .map_or("units", |(_, w)| *w);
         Err(PolicyError::NotWhole {
             field,
             what,
@@ -282,7 +281,7 @@ impl PlannerParams {
             ("tether_bound_after", self.tether_bound_after),
         ] {
             if let Some(n) = v {
-                Self::check_whole(field, n)?;
+                Self::check_knob(field, n)?;
             }
         }
         match self.policy {

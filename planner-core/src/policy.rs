@@ -181,6 +181,11 @@ impl CostEstimate {
         }
     }
 
+    /// Costs observed so far (the prior not counted).
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+
     /// Fuel units to budget for a target not yet processed.
     pub fn mean(&self) -> f64 {
         let k = self.count as f64;

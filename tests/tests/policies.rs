@@ -274,6 +274,13 @@ max_time = {max_time:?}
     )
 }
 
+/// One of the study's missions on which `tether` abandons a target once (10 targets, a UGV at
+/// 0.6 m/s), written as `name`.toml in the test's folder.
+fn one_abandonment(name: &str) -> PathBuf {
+    let mission = study_mission(name, 2761556938970455618, 0.6, 10, 4838.0);
+    write(&format!("{name}.toml"), &mission)
+}
+
 /// Rule 8: `tether` retries a target it abandoned as the first target of its next ordinary
 /// segment, where the paper's rule (`--tether-inline-retries 0`) gives it a segment of its own
 /// that lands on the target (a `site_update` with reason `retry`): one landing fewer here
@@ -281,9 +288,7 @@ max_time = {max_time:?}
 /// records the setting only when given.
 #[test]
 fn tether_retries_an_abandoned_target_inside_its_next_segment() {
-    // One of the study's missions on which `tether` abandons a target once.
-    let mission = study_mission("one-abandonment", 2761556938970455618, 0.6, 10, 4838.0);
-    let scenario = write("one-abandonment.toml", &mission);
+    let scenario = one_abandonment("one-abandonment");
     let scenario = scenario.to_str().unwrap();
     let retries = |log: &str| log.matches(r#""reason":"retry""#).count();
     let abandoned = |log: &str| log.matches(r#""kind":"processing_abandoned""#).count();
@@ -315,8 +320,7 @@ fn tether_retries_an_abandoned_target_inside_its_next_segment() {
 /// the setting only when given.
 #[test]
 fn tether_budgets_no_target_above_the_most_one_is_believed_to_cost() {
-    let mission = study_mission("bounded-costs", 2761556938970455618, 0.6, 10, 4838.0);
-    let scenario = write("bounded-costs.toml", &mission);
+    let scenario = one_abandonment("bounded-costs");
     let scenario = scenario.to_str().unwrap();
     let stops = |log: &str| log.matches(r#""kind":"refuel_start""#).count();
     let (seen, log) = fly_checked(scenario, "bound-seen.jsonl", &[]);

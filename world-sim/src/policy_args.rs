@@ -5,7 +5,7 @@
 
 use crate::scenario::Scenario;
 use clap::Args;
-use planner_core::Policy;
+use planner_core::{PlannerParams, Policy};
 
 #[derive(Debug, Clone, Default, Args)]
 pub struct PolicyArgs {
@@ -63,79 +63,92 @@ pub struct PolicyArgs {
     pub tether_bound_after: Option<f64>,
 }
 
+/// A numeric flag of [`PolicyArgs`]: its name, what its value is (for the error), the value
+/// given, and the planner field it overrides.
+type Knob = (
+    &'static str,
+    &'static str,
+    fn(&PolicyArgs) -> Option<f64>,
+    fn(&mut PlannerParams) -> &mut Option<f64>,
+);
+
+const FUEL: &str = "number of fuel units";
+
+/// Every numeric flag, once: `apply` checks and sets them, `to_args` hands them on.
+const KNOBS: [Knob; 10] = [
+    (
+        "--tether-margin",
+        "multiple",
+        |a| a.tether_margin,
+        |p| &mut p.tether_margin,
+    ),
+    (
+        "--tether-extend",
+        "multiple",
+        |a| a.tether_extend,
+        |p| &mut p.tether_extend,
+    ),
+    (
+        "--tether-shorten",
+        "multiple",
+        |a| a.tether_shorten,
+        |p| &mut p.tether_shorten,
+    ),
+    (
+        "--tether-patience",
+        "number of seconds",
+        |a| a.tether_patience,
+        |p| &mut p.tether_patience,
+    ),
+    (
+        "--tether-lookahead",
+        "number of seconds",
+        |a| a.tether_lookahead,
+        |p| &mut p.tether_lookahead,
+    ),
+    (
+        "--tether-prior-weight",
+        "number of targets",
+        |a| a.tether_prior_weight,
+        |p| &mut p.tether_prior_weight,
+    ),
+    (
+        "--tether-inline-retries",
+        "whole number of abandonments",
+        |a| a.tether_inline_retries,
+        |p| &mut p.tether_inline_retries,
+    ),
+    (
+        "--tether-bound-after",
+        "whole number of finished targets",
+        |a| a.tether_bound_after,
+        |p| &mut p.tether_bound_after,
+    ),
+    (
+        "--expected-cost",
+        FUEL,
+        |a| a.expected_cost,
+        |p| &mut p.expected_cost,
+    ),
+    (
+        "--reserve-per-target",
+        FUEL,
+        |a| a.reserve_per_target,
+        |p| &mut p.reserve_per_target,
+    ),
+];
+
 impl PolicyArgs {
     /// Applies the overrides and checks the policy has what it needs (the oracle aside: only
     /// the caller knows whether it can give one). The error names the flag or field.
     pub fn apply(&self, scenario: &mut Scenario) -> Result<(), String> {
         let p = &mut scenario.params.planner;
-        const FUEL: &str = "number of fuel units";
-        for (flag, what, v, slot) in [
-            (
-                "--tether-margin",
-                "multiple",
-                self.tether_margin,
-                &mut p.tether_margin,
-            ),
-            (
-                "--tether-extend",
-                "multiple",
-                self.tether_extend,
-                &mut p.tether_extend,
-            ),
-            (
-                "--tether-shorten",
-                "multiple",
-                self.tether_shorten,
-                &mut p.tether_shorten,
-            ),
-            (
-                "--tether-patience",
-                "number of seconds",
-                self.tether_patience,
-                &mut p.tether_patience,
-            ),
-            (
-                "--tether-lookahead",
-                "number of seconds",
-                self.tether_lookahead,
-                &mut p.tether_lookahead,
-            ),
-            (
-                "--tether-prior-weight",
-                "number of targets",
-                self.tether_prior_weight,
-                &mut p.tether_prior_weight,
-            ),
-            (
-                "--tether-inline-retries",
-                "whole number of abandonments",
-                self.tether_inline_retries,
-                &mut p.tether_inline_retries,
-            ),
-            (
-                "--tether-bound-after",
-                "whole number of finished targets",
-                self.tether_bound_after,
-                &mut p.tether_bound_after,
-            ),
-            (
-                "--expected-cost",
-                FUEL,
-                self.expected_cost,
-                &mut p.expected_cost,
-            ),
-            (
-                "--reserve-per-target",
-                FUEL,
-                self.reserve_per_target,
-                &mut p.reserve_per_target,
-            ),
-        ] {
-            if let Some(v) = v {
+        for (flag, what, given, slot) in KNOBS {
+            if let Some(v) = given(self) {
                 if !(v.is_finite() && v >= 0.0) {
                     return Err(format!("{flag} must be a non-negative {what}, got {v}"));
                 }
-                *slot = Some(v);
+                *slot(p) = Some(v);
             }
         }
         if let Some(policy) = self.policy {
@@ -150,35 +163,10 @@ impl PolicyArgs {
         if let Some(p) = self.policy {
             out.extend(["--policy".to_string(), p.to_string()]);
         }
-        if let Some(c) = self.expected_cost {
-            out.extend(["--expected-cost".to_string(), c.to_string()]);
-        }
-        if let Some(r) = self.reserve_per_target {
-            out.extend(["--reserve-per-target".to_string(), r.to_string()]);
-        }
-        if let Some(m) = self.tether_margin {
-            out.extend(["--tether-margin".to_string(), m.to_string()]);
-        }
-        if let Some(x) = self.tether_extend {
-            out.extend(["--tether-extend".to_string(), x.to_string()]);
-        }
-        if let Some(x) = self.tether_shorten {
-            out.extend(["--tether-shorten".to_string(), x.to_string()]);
-        }
-        if let Some(x) = self.tether_patience {
-            out.extend(["--tether-patience".to_string(), x.to_string()]);
-        }
-        if let Some(x) = self.tether_lookahead {
-            out.extend(["--tether-lookahead".to_string(), x.to_string()]);
-        }
-        if let Some(x) = self.tether_prior_weight {
-            out.extend(["--tether-prior-weight".to_string(), x.to_string()]);
-        }
-        if let Some(x) = self.tether_inline_retries {
-            out.extend(["--tether-inline-retries".to_string(), x.to_string()]);
-        }
-        if let Some(x) = self.tether_bound_after {
-            out.extend(["--tether-bound-after".to_string(), x.to_string()]);
+        for (flag, _, given, _) in KNOBS {
+            if let Some(v) = given(self) {
+                out.extend([flag.to_string(), v.to_string()]);
+            }
         }
         out
     }
@@ -191,4 +179,65 @@ pub fn refuse_oracle(scenario: &Scenario) -> Result<(), String> {
         .planner
         .check(None)
         .map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct T {
+        #[command(flatten)]
+        p: PolicyArgs,
+    }
+
+    fn scenario() -> Scenario {
+        Scenario::from_toml_str(crate::scenario::tests::EXAMPLE, "s.toml").unwrap()
+    }
+
+    /// Every flag a child process is handed sets the planner as the parent's flags did.
+    #[test]
+    fn flags_round_trip_through_to_args() {
+        let argv = [
+            "t",
+            "--policy",
+            "tether",
+            "--expected-cost",
+            "7",
+            "--reserve-per-target",
+            "12.5",
+            "--tether-margin",
+            "1.2",
+            "--tether-extend",
+            "1.8",
+            "--tether-shorten",
+            "1.4",
+            "--tether-patience",
+            "2",
+            "--tether-lookahead",
+            "4",
+            "--tether-prior-weight",
+            "6",
+            "--tether-inline-retries",
+            "2",
+            "--tether-bound-after",
+            "5",
+        ];
+        let t = T::parse_from(argv);
+        assert_eq!(t.p.to_args().len(), argv.len() - 1);
+        let mut a = scenario();
+        t.p.apply(&mut a).unwrap();
+        let again = T::parse_from(std::iter::once("t".to_string()).chain(t.p.to_args()));
+        let mut b = scenario();
+        again.p.apply(&mut b).unwrap();
+        assert_eq!(a, b);
+        let p = &a.params.planner;
+        assert_eq!(p.policy, Policy::Tether);
+        assert_eq!(
+            (p.reserve_per_target, p.tether_bound_after),
+            (Some(12.5), Some(5.0))
+        );
+        assert_eq!(p.tether_prior_weight, Some(6.0));
+    }
 }

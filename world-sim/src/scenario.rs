@@ -558,7 +558,7 @@ fn read_planner(cx: &Ctx<'_>, raw: Option<&RawPlanner>) -> Result<PlannerParams,
     ] {
         if let Some(v) = raw {
             let n = cx.non_negative(&format!("planner.{field}"), v)?;
-            PlannerParams::check_whole(field, n)
+            PlannerParams::check_knob(field, n)
                 .map_err(|e| cx.err(Some(v.span()), e.to_string()))?;
             *slot = Some(n);
         }

@@ -293,18 +293,11 @@ pub fn grid_with_priors(
 }
 
 fn check_fixed(f: &Fixed) -> Result<(), String> {
-    for (_, flag, v) in f.tether.given() {
+    for (field, flag, v) in f.tether.given() {
         if !(v.is_finite() && v >= 0.0) {
             return Err(format!("{flag} must be a non-negative number, got {v}"));
         }
-    }
-    for (field, v) in [
-        ("tether_inline_retries", f.tether.inline_retries),
-        ("tether_bound_after", f.tether.bound_after),
-    ] {
-        if let Some(n) = v {
-            planner_core::PlannerParams::check_whole(field, n).map_err(|e| e.to_string())?;
-        }
+        planner_core::PlannerParams::check_knob(field, v).map_err(|e| e.to_string())?;
     }
     if let Prior::Bias(b) = f.prior
         && !(b.is_finite() && b >= 0.0)

@@ -16,8 +16,6 @@ pub(super) struct CostLearner {
     cut_estimate: f64,
     /// Fuel units: the most any target is known to cost, finished or proved by an abandonment.
     largest: f64,
-    /// Targets finished.
-    finished: u32,
 }
 
 impl CostLearner {
@@ -31,7 +29,6 @@ impl CostLearner {
             floor: vec![0.0; params.targets.len()],
             cut_estimate: params.planner.expected_cost.unwrap_or(0.0),
             largest: 0.0,
-            finished: 0,
         }
     }
 
@@ -45,7 +42,6 @@ impl CostLearner {
         let cost = std::mem::take(&mut self.processing_ticks[target]) as f64 * burn;
         self.estimate.observe(cost);
         self.largest = self.largest.max(cost);
-        self.finished += 1;
     }
 
     /// `target` was abandoned: under `restart` its next attempt starts from nothing.
@@ -73,7 +69,7 @@ impl CostLearner {
         }
         match declared {
             Some(d) => Some(d.max(self.largest)),
-            None => (self.finished >= after).then_some(self.largest),
+            None => (self.estimate.count() >= after).then_some(self.largest),
         }
     }
 
