@@ -184,9 +184,9 @@ impl Spec {
             reserve: uav.reserve,
             refuel_time: uav.refuel_time,
             ugv: UgvParams {
-                speed: ugv.speed,
-                turn_rate: ugv.turn_rate,
-                heading: ugv.heading,
+                accel: ugv.accel,
+                pose_noise: ugv.pose_noise,
+                ..UgvParams::instant(ugv.speed, ugv.turn_rate, ugv.heading)
             },
             radius: *rendezvous_radius,
             resume: *on_abandon == AbandonRule::Resume,

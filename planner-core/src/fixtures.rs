@@ -5,11 +5,7 @@ use crate::params::{AbandonRule, MissionParams, UavParams, UgvParams};
 use nalgebra::Point2;
 
 /// The paper's UGV: 1 m/s, 0.4 rad/s, heading 0.
-pub const PAPER_UGV: UgvParams = UgvParams {
-    speed: 1.0,
-    turn_rate: 0.4,
-    heading: 0.0,
-};
+pub const PAPER_UGV: UgvParams = UgvParams::instant(1.0, 0.4, 0.0);
 
 /// The paper's mission parameters with the given targets.
 pub fn paper_like(targets: Vec<Point2<f64>>) -> MissionParams {

@@ -55,6 +55,37 @@ pub struct UgvParams {
     pub turn_rate: f64,
     /// rad, initial heading at the depot.
     pub heading: f64,
+    /// m/s², the most the robot speeds up or slows down by (`ugv.accel`); none: instant.
+    #[serde(default)]
+    pub accel: Option<f64>,
+    /// m, how far one odometry pose may stray from the truth (`ugv.pose_noise`); none: exact.
+    #[serde(default)]
+    pub pose_noise: Option<f64>,
+}
+
+impl UgvParams {
+    /// The robot's limits with no acceleration bound and exact poses.
+    pub const fn instant(speed: f64, turn_rate: f64, heading: f64) -> Self {
+        Self {
+            speed,
+            turn_rate,
+            heading,
+            accel: None,
+            pose_noise: None,
+        }
+    }
+
+    /// s a drive from rest to rest needs beyond `distance / speed`: speeding up to `speed` and
+    /// braking from it at `accel` cost `speed / accel` together (a drive too short to reach
+    /// `speed` costs less: 2 sqrt(d / accel) <= d / speed + speed / accel). 0 without `accel`.
+    pub fn ramp_s(&self) -> f64 {
+        self.accel.map_or(0.0, |a| self.speed / a)
+    }
+
+    /// m a pose may stray from the truth (0 when exact).
+    pub fn noise_m(&self) -> f64 {
+        self.pose_noise.unwrap_or(0.0)
+    }
 }
 
 /// What an abandoned target needs on its next visit. Public knowledge (operators know how their

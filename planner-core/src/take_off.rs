@@ -67,8 +67,10 @@ impl<'a> TakeOff<'a> {
         let ugv = &self.params.ugv;
         let tilt = slop / ugv.turn_rate + if held { r * slop / ugv.speed } else { 0.0 };
         // At most a quarter turn and the whole drive: most segments are far within it.
+        let ramp = ugv.ramp_s();
         let roomy = FRAC_PI_2 / ugv.turn_rate
-            + ((to - from).norm() + r + ugv.speed * self.age_s) / ugv.speed
+            + ((to - from).norm() + r + ugv.speed * (self.age_s + ramp)) / ugv.speed
+            + 2.0 * ramp
             + tilt;
         if self.late + self.ticks.covering(roomy) <= self.budget {
             return true;

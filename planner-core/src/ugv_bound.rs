@@ -10,6 +10,12 @@
 //! 1-Lipschitz in the heading and in the bearing, and the bearing to the site from inside the
 //! disk differs by at most asin(r / D). A UGV already within half the rendezvous radius of the
 //! site needs nothing.
+//!
+//! With a declared acceleration the UGV may be moving when it hears of the site, in any
+//! direction: braking takes at most `ramp = speed / accel` seconds, in which it moves and turns
+//! no more than in `ramp` more seconds of age; from rest it then needs the rotate-then-drive
+//! time plus one more `ramp` to speed up and brake again. So the bound is the one above at age
+//! `age + ramp`, plus `2 ramp`.
 
 use crate::geometry::Pose;
 use crate::params::{MissionParams, UgvParams};
@@ -25,15 +31,17 @@ pub fn ugv_worst_time(
     site: Point2<f64>,
     near: f64,
 ) -> f64 {
-    let r = ugv.speed * age.max(0.0);
+    let ramp = ugv.ramp_s();
+    let age = age.max(0.0) + ramp;
+    let r = ugv.speed * age;
     let d = (site - reported.position).norm();
     if d + r <= near {
         return 0.0;
     }
     let bearing_slop = if d > r { (r / d).asin() } else { FRAC_PI_2 };
     let base = ugv_motion(ugv, reported, site).rotation.abs();
-    let rot = (base + ugv.turn_rate * age.max(0.0) + bearing_slop).min(FRAC_PI_2);
-    rot / ugv.turn_rate + (d + r) / ugv.speed
+    let rot = (base + ugv.turn_rate * age + bearing_slop).min(FRAC_PI_2);
+    rot / ugv.turn_rate + (d + r) / ugv.speed + 2.0 * ramp
 }
 
 /// s the UGV needs at worst to reach a refuel site `site` as the planner counts it: within half
@@ -81,6 +89,30 @@ mod tests {
             let site = Point2::new(sx, sy);
             let bound = ugv_worst_time(&UGV, reported, age, site, 0.0);
             prop_assert!(ugv_time_to_go(&UGV, actual, site) <= bound + 1e-9);
+        }
+
+        // With an acceleration bound: a UGV moving at any speed up to its limit, in any
+        // direction, brakes, then drives from rest within the bound.
+        #[test]
+        fn bounds_a_moving_ugv_that_must_brake(
+            hx in -20.0..20.0f64, hy in -20.0..20.0f64, h in -4.0..4.0f64,
+            sx in -20.0..20.0f64, sy in -20.0..20.0f64, accel in 0.1..3.0f64,
+            age in 0.0..2.0f64, frac in 0.0..=1.0f64, dir in -4.0..4.0f64, v in -1.0..=1.0f64,
+        ) {
+            let ugv = UgvParams { accel: Some(accel), ..UGV };
+            let reported = Pose::new(Point2::new(hx, hy), h);
+            let moved = frac * ugv.speed * age;
+            let at = Pose::new(
+                reported.position + nalgebra::Vector2::new(dir.cos(), dir.sin()) * moved,
+                h,
+            );
+            // Braking from speed v along its axis: |v| / accel s, v^2 / 2 accel m.
+            let v = v * ugv.speed;
+            let stop = Pose::new(at.position + at.forward() * (v * v.abs() / (2.0 * accel)), h);
+            let site = Point2::new(sx, sy);
+            let actual = v.abs() / accel + ugv_time_to_go(&ugv, stop, site);
+            let bound = ugv_worst_time(&ugv, reported, age, site, 0.0);
+            prop_assert!(actual <= bound + 1e-9, "{actual} > {bound}");
         }
     }
 }

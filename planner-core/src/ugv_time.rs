@@ -5,7 +5,9 @@
 //! Model: differential drive, rotate in place at `turn_rate` until the body axis points at the
 //! goal (either end may lead: forward or reverse, whichever needs the smaller rotation), then
 //! drive straight at `speed`. Rotation and driving are not overlapped, so the figure is an upper
-//! bound on what a controller that does overlap them would need.
+//! bound on what a controller that does overlap them would need. With a declared acceleration
+//! (`ugv.accel`) the drive starts and ends at rest, speeding up and braking at that rate: a
+//! drive of `d` metres then takes at most `d / speed + speed / accel` ([`UgvParams::ramp_s`]).
 
 use crate::geometry::{Pose, normalize_angle};
 use crate::params::UgvParams;
@@ -55,7 +57,7 @@ pub fn ugv_motion(ugv: &UgvParams, pose: Pose, goal: Point2<f64>) -> UgvMotion {
         rotation,
         reverse,
         distance,
-        time: rotation.abs() / ugv.turn_rate + distance / ugv.speed,
+        time: rotation.abs() / ugv.turn_rate + distance / ugv.speed + ugv.ramp_s(),
         final_heading,
     }
 }
@@ -105,6 +107,19 @@ mod tests {
         );
         assert!((m.rotation.abs() - PI / 2.0).abs() < 1e-12);
         assert!((m.time - (PI / 2.0 / 0.4 + 3.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_declared_acceleration_costs_speed_over_accel_per_drive() {
+        let ugv = UgvParams {
+            accel: Some(0.5),
+            ..UGV
+        };
+        let from = Pose::new(Point2::origin(), 0.0);
+        let m = ugv_motion(&ugv, from, Point2::new(10.0, 0.0));
+        assert!((m.time - (10.0 + 2.0)).abs() < 1e-12);
+        // Standing on the goal needs no drive, hence no ramp.
+        assert_eq!(ugv_motion(&ugv, from, Point2::origin()).time, 0.0);
     }
 
     #[test]

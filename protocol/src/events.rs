@@ -76,6 +76,12 @@ pub struct UgvSpecLog {
     pub speed: f64,
     pub turn_rate: f64,
     pub heading: f64,
+    /// m/s², `ugv.accel` when declared.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accel: Option<f64>,
+    /// m, `ugv.pose_noise` when declared.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose_noise: Option<f64>,
 }
 
 // `mission_start` is one line per log, so its size costs nothing where it matters (the

@@ -68,11 +68,7 @@ fn scenario() -> impl Strategy<Value = Case> {
                             refuel_time: 5.0,
                             reserve: reserve * capacity,
                         },
-                        ugv: UgvParams {
-                            speed: ratio * speed,
-                            turn_rate: turn,
-                            heading,
-                        },
+                        ugv: UgvParams::instant(ratio * speed, turn, heading),
                         rendezvous_radius: 0.5,
                         on_abandon: if resume {
                             AbandonRule::Resume

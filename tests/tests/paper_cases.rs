@@ -50,11 +50,7 @@ fn mission(targets: &[(f64, f64)], costs: &[f64], ugv_speed: f64, rule: AbandonR
                 refuel_time: 10.0,
                 reserve: 0.0,
             },
-            ugv: UgvParams {
-                speed: ugv_speed,
-                turn_rate: 0.4,
-                heading: 0.0,
-            },
+            ugv: UgvParams::instant(ugv_speed, 0.4, 0.0),
             rendezvous_radius: 0.5,
             on_abandon: rule,
             comms: Default::default(),

@@ -74,11 +74,7 @@ fn case() -> impl Strategy<Value = Case> {
                     depot: Point2::new(side / 2.0, side / 2.0),
                     targets: targets(n, side, clusters, raw),
                     uav,
-                    ugv: UgvParams {
-                        speed: ratio * uav_speed,
-                        turn_rate,
-                        heading,
-                    },
+                    ugv: UgvParams::instant(ratio * uav_speed, turn_rate, heading),
                     rendezvous_radius: 0.5,
                     on_abandon: planner_core::AbandonRule::Restart,
                     comms: Default::default(),

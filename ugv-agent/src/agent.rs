@@ -11,6 +11,8 @@ pub struct UgvAgent {
     ugv: UgvParams,
     dt: f64,
     site: Option<SiteUpdate>,
+    /// m/s, signed: the mean speed the last command asked for (0 under a landed UAV).
+    speed: f64,
 }
 
 impl UgvAgent {
@@ -19,6 +21,7 @@ impl UgvAgent {
             ugv: spec.ugv,
             dt,
             site: None,
+            speed: 0.0,
         }
     }
 
@@ -37,9 +40,12 @@ impl UgvAgent {
     /// One tick: the motion to apply and the status to send to the UAV.
     pub fn step(&mut self, obs: &UgvObservation) -> (UgvCommand, UgvStatus) {
         let (rotate, drive) = match (self.site, obs.uav_landed) {
-            (Some(s), false) => controller::drive_tick(&self.ugv, obs.pose, s.site, self.dt),
+            (Some(s), false) => {
+                controller::drive_tick(&self.ugv, obs.pose, s.site, self.dt, self.speed)
+            }
             _ => (0.0, 0.0),
         };
+        self.speed = drive / self.dt;
         (
             UgvCommand {
                 tick: obs.tick,

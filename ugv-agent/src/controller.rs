@@ -5,6 +5,11 @@
 //! most `turn_rate * dt`), and with whatever time is left, drive straight (forward or reverse).
 //! So the time-to-go from the new pose is the old one minus `dt`, and the UGV arrives within
 //! `ceil(time_to_go / dt)` ticks: never slower than the planner assumed.
+//!
+//! With a declared acceleration (`ugv.accel`) a tick's mean speed may change by at most
+//! `accel * dt` ([`drive_tick_ramped`]): the UGV speeds up, cruises, and brakes on the largest
+//! speed from which it still stops on the goal, so it never overshoots a site; it turns in place
+//! only once it has braked (a turn that fits in the tick's speed window is taken on the move).
 
 use nalgebra::Point2;
 use planner_core::{Pose, UgvParams, ugv_motion};
@@ -12,8 +17,18 @@ use planner_core::{Pose, UgvParams, ugv_motion};
 /// m: closer than this the UGV is at its goal.
 pub const AT_GOAL_M: f64 = 1e-9;
 
-/// (rotation in rad, signed drive in m) for one tick from `pose` toward `goal`.
-pub fn drive_tick(ugv: &UgvParams, pose: Pose, goal: Point2<f64>, dt: f64) -> (f64, f64) {
+/// (rotation in rad, signed drive in m) for one tick from `pose` toward `goal`, moving at
+/// `speed` m/s (signed) over the last tick.
+pub fn drive_tick(
+    ugv: &UgvParams,
+    pose: Pose,
+    goal: Point2<f64>,
+    dt: f64,
+    speed: f64,
+) -> (f64, f64) {
+    if let Some(a) = ugv.accel {
+        return drive_tick_ramped(ugv, a, pose, goal, dt, speed);
+    }
     let m = ugv_motion(ugv, pose, goal);
     if m.distance <= AT_GOAL_M {
         return (0.0, 0.0);
@@ -24,6 +39,50 @@ pub fn drive_tick(ugv: &UgvParams, pose: Pose, goal: Point2<f64>, dt: f64) -> (f
     }
     let drive = m.distance.min(ugv.speed * (dt - turn_time));
     (m.rotation, if m.reverse { -drive } else { drive })
+}
+
+/// m/s: the largest speed over the next tick from which braking at `accel` (a tick's speed
+/// `accel * dt` below the last's) still stops within `distance` m. That tick drives `v dt`, the
+/// braking after it `v^2 / (2 accel) - v dt / 2`: so `v dt / 2 + v^2 / (2 accel) <= distance`.
+fn braking_speed(distance: f64, accel: f64, dt: f64) -> f64 {
+    accel * ((dt * dt / 4.0 + 2.0 * distance / accel).sqrt() - dt / 2.0)
+}
+
+/// [`drive_tick`] under an acceleration bound `accel` (m/s²).
+fn drive_tick_ramped(
+    ugv: &UgvParams,
+    accel: f64,
+    pose: Pose,
+    goal: Point2<f64>,
+    dt: f64,
+    speed: f64,
+) -> (f64, f64) {
+    let dv = accel * dt;
+    // Straight on, slowing down as much as the bound allows.
+    let brake = (0.0, (speed.abs() - dv).max(0.0).copysign(speed) * dt);
+    let m = ugv_motion(ugv, pose, goal);
+    let dir = if m.reverse { -1.0 } else { 1.0 };
+    if m.distance <= AT_GOAL_M || speed * dir < 0.0 {
+        return brake;
+    }
+    let turn_time = m.rotation.abs() / ugv.turn_rate;
+    let slowest = (speed.abs() - dv).max(0.0) * dt;
+    if turn_time >= dt {
+        return if slowest > 0.0 {
+            brake
+        } else {
+            (m.rotation.signum() * ugv.turn_rate * dt, 0.0)
+        };
+    }
+    let fastest = (speed.abs() + dv)
+        .min(ugv.speed)
+        .min(braking_speed(m.distance, accel, dt))
+        * dt;
+    let drive = fastest.min(ugv.speed * (dt - turn_time)).min(m.distance);
+    if drive + AT_GOAL_M < slowest {
+        return brake;
+    }
+    (m.rotation, dir * drive)
 }
 
 /// The pose after applying one tick's (rotation, drive): the world's kinematics, shared so the
@@ -40,11 +99,7 @@ mod tests {
     use planner_core::ugv_time_to_go;
     use proptest::prelude::*;
 
-    const UGV: UgvParams = UgvParams {
-        speed: 1.0,
-        turn_rate: 0.4,
-        heading: 0.0,
-    };
+    const UGV: UgvParams = UgvParams::instant(1.0, 0.4, 0.0);
 
     proptest! {
         // Never slower than the time-to-go: from any pose, to any goal, at any tick length.
@@ -54,7 +109,7 @@ mod tests {
             gx in -30.0..30.0f64, gy in -30.0..30.0f64, dt in 0.01..0.5f64,
             speed in 0.2..3.0f64, turn in 0.05..2.0f64,
         ) {
-            let ugv = UgvParams { speed, turn_rate: turn, heading: 0.0 };
+            let ugv = UgvParams::instant(speed, turn, 0.0);
             let goal = Point2::new(gx, gy);
             let mut pose = Pose::new(Point2::new(x, y), h);
             let budget = ugv_time_to_go(&ugv, pose, goal);
@@ -62,7 +117,7 @@ mod tests {
             let mut ticks = 0;
             while (pose.position - goal).norm() > 1e-6 {
                 let before = ugv_time_to_go(&ugv, pose, goal);
-                let (r, d) = drive_tick(&ugv, pose, goal, dt);
+                let (r, d) = drive_tick(&ugv, pose, goal, dt, 0.0);
                 prop_assert!(r.abs() <= ugv.turn_rate * dt * (1.0 + 1e-12));
                 prop_assert!(d.abs() <= ugv.speed * (dt - r.abs() / ugv.turn_rate) + 1e-12);
                 pose = apply(pose, r, d);
@@ -76,9 +131,56 @@ mod tests {
         }
     }
 
+    proptest! {
+        // Under an acceleration bound, from rest: every tick's speed within accel * dt of the
+        // last, no overshoot past the goal, and arrival within the ramped time-to-go plus one
+        // more ramp (a tick's mean speed lags the continuous profile in the tick a turn ends
+        // and the ticks a speed-up starts): the planner's bound from a report adds two more.
+        #[test]
+        fn ramped_arrives_within_time_to_go_and_stops_on_the_goal(
+            x in -30.0..30.0f64, y in -30.0..30.0f64, h in -4.0..4.0f64,
+            gx in -30.0..30.0f64, gy in -30.0..30.0f64, dt in 0.02..0.5f64,
+            speed in 0.2..3.0f64, turn in 0.05..2.0f64, accel in 0.1..4.0f64,
+        ) {
+            let ugv = UgvParams { accel: Some(accel), ..UgvParams::instant(speed, turn, 0.0) };
+            let goal = Point2::new(gx, gy);
+            let mut pose = Pose::new(Point2::new(x, y), h);
+            let budget = ugv_time_to_go(&ugv, pose, goal);
+            let allowed = planner_core::ticks_covering(budget + ugv.ramp_s(), dt) as usize + 1;
+            let (mut v, mut ticks, mut closest) = (0.0f64, 0, f64::INFINITY);
+            while (pose.position - goal).norm() > 1e-6 {
+                let (r, d) = drive_tick(&ugv, pose, goal, dt, v);
+                let (_, _, clamped) = clamp(&ugv, r, d, dt, v);
+                prop_assert!(!clamped, "tick {ticks}: ({r}, {d}) at {v} m/s");
+                pose = apply(pose, r, d);
+                v = d / dt;
+                ticks += 1;
+                let gap = (pose.position - goal).norm();
+                closest = closest.min(gap);
+                prop_assert!(gap <= closest + 1e-6, "moved away from the goal: {gap} > {closest}");
+                prop_assert!(ticks <= allowed, "took {ticks}, allowed {allowed}");
+            }
+            // On the goal it comes to rest within a tick or two: it arrived braking.
+            prop_assert!(v.abs() <= 2.0 * accel * dt, "{v} m/s on arrival");
+        }
+    }
+
+    /// The world's clamp (world-sim's physics), restated: accel window, turn, drive.
+    fn clamp(ugv: &UgvParams, r: f64, d: f64, dt: f64, v: f64) -> ((), (), bool) {
+        let a = ugv.accel.unwrap();
+        let tol = 1e-9 * ugv.speed * dt;
+        let in_window = (d / dt - v).abs() <= a * dt + tol / dt;
+        let in_turn = r.abs() <= ugv.turn_rate * dt * (1.0 + 1e-12);
+        let in_drive = d.abs() <= ugv.speed * (dt - r.abs() / ugv.turn_rate) + tol;
+        ((), (), !(in_window && in_turn && in_drive))
+    }
+
     #[test]
     fn holds_at_the_goal() {
         let p = Pose::new(Point2::new(1.0, 1.0), 0.5);
-        assert_eq!(drive_tick(&UGV, p, Point2::new(1.0, 1.0), 0.05), (0.0, 0.0));
+        assert_eq!(
+            drive_tick(&UGV, p, Point2::new(1.0, 1.0), 0.05, 0.0),
+            (0.0, 0.0)
+        );
     }
 }

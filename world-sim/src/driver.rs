@@ -479,7 +479,7 @@ impl WorldDriver {
         let dt = self.world.clock().dt;
         let c = self.ugv_cmd;
         let (rotate, drive, _) =
-            crate::physics::clamp_ugv(&self.spec.spec.ugv, c.rotate, c.drive, dt);
+            crate::physics::clamp_ugv(&self.spec.spec.ugv, c.rotate, c.drive, dt, None);
         Some((drive / dt, rotate / dt))
     }
 

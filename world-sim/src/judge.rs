@@ -92,11 +92,7 @@ mod tests {
                 refuel_time: 1.0,
                 reserve: 0.0,
             },
-            ugv: UgvParams {
-                speed: 1.0,
-                turn_rate: 1.0,
-                heading: 0.0,
-            },
+            ugv: UgvParams::instant(1.0, 1.0, 0.0),
             rendezvous_radius: 0.5,
             on_abandon: AbandonRule::Restart,
             comms: Default::default(),

@@ -3,7 +3,10 @@
 //! The UAV moves at most `speed * dt` per tick and snaps onto its waypoint when it is that close
 //! (within `planner_core::online::SNAP_M`), which is what the planner's tick counting assumes.
 //! The UGV's command is one tick of rotate-then-drive; anything beyond the limits is clamped and
-//! counted as a rejected command.
+//! counted as a rejected command. With a declared acceleration (`ugv.accel`) a tick's mean speed
+//! (drive / dt) differs from the last tick's by at most `accel * dt`: the robot brakes and speeds
+//! up over ticks, and a command that asks more is clamped (the rotation gives way to the drive,
+//! since a moving robot cannot stop at once).
 
 use nalgebra::Point2;
 use planner_core::online::SNAP_M;
@@ -45,32 +48,56 @@ impl UavBody {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UgvBody {
     pub pose: Pose,
+    /// m/s, signed (negative in reverse): the last tick's mean speed, drive / dt.
+    pub speed: f64,
 }
 
 impl UgvBody {
     /// Applies one tick of (rotation, drive), clamped to the limits. Returns the distance driven
     /// (m) and whether the command had to be clamped.
     pub fn apply(&mut self, ugv: &UgvParams, rotate: f64, drive: f64, dt: f64) -> (f64, bool) {
-        let (r, d, clamped) = clamp_ugv(ugv, rotate, drive, dt);
+        let (r, d, clamped) = clamp_ugv(ugv, rotate, drive, dt, Some(self.speed));
         let heading = normalize_angle(self.pose.heading + r);
         let p = Pose::new(self.pose.position, heading);
         self.pose = Pose::new(p.position + p.forward() * d, heading);
+        self.speed = d / dt;
         (d.abs(), clamped)
     }
 }
 
 /// One tick's (rotation rad, drive m) within the UGV's limits (|rotate| <= turn_rate * dt, then
 /// |drive| <= speed * (dt - |rotate| / turn_rate)), and whether it had to be clamped (a
-/// non-finite value counts as zero, clamped).
-pub fn clamp_ugv(ugv: &UgvParams, rotate: f64, drive: f64, dt: f64) -> (f64, f64, bool) {
+/// non-finite value counts as zero, clamped). With `speed_before` (m/s, the last tick's) and a
+/// declared acceleration, the drive is first held within `accel * dt * dt` of
+/// `speed_before * dt`, and the rotation shrinks to leave it the time.
+pub fn clamp_ugv(
+    ugv: &UgvParams,
+    rotate: f64,
+    drive: f64,
+    dt: f64,
+    speed_before: Option<f64>,
+) -> (f64, f64, bool) {
     let max_turn = ugv.turn_rate * dt;
     let mut clamped = !(rotate.is_finite() && drive.is_finite());
     let rotate = if rotate.is_finite() { rotate } else { 0.0 };
     let drive = if drive.is_finite() { drive } else { 0.0 };
+    let tol = ugv.speed * dt * LIMIT_TOL;
+    let mut d = drive.clamp(-ugv.speed * dt, ugv.speed * dt);
+    if let (Some(a), Some(v)) = (ugv.accel, speed_before) {
+        let (lo, hi) = ((v - a * dt) * dt, (v + a * dt) * dt);
+        d = d.clamp(lo.max(-ugv.speed * dt), hi.min(ugv.speed * dt));
+    }
+    // The turn gets the time the drive leaves.
+    let turn_room = (max_turn * (1.0 - d.abs() / (ugv.speed * dt))).max(0.0);
     let r = rotate.clamp(-max_turn, max_turn);
+    let r = if speed_before.is_some() && ugv.accel.is_some() {
+        r.clamp(-turn_room, turn_room)
+    } else {
+        r
+    };
     clamped |= (rotate - r).abs() > max_turn * LIMIT_TOL;
     let max_drive = (ugv.speed * (dt - r.abs() / ugv.turn_rate)).max(0.0);
-    let d = drive.clamp(-max_drive, max_drive);
-    clamped |= (drive - d).abs() > ugv.speed * dt * LIMIT_TOL;
+    let d = d.clamp(-max_drive, max_drive);
+    clamped |= (drive - d).abs() > tol;
     (r, d, clamped)
 }

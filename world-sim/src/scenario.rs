@@ -206,6 +206,8 @@ struct RawUgv {
     speed: Spanned<f64>,
     turn_rate: Spanned<f64>,
     heading: Option<Spanned<f64>>,
+    accel: Option<Spanned<f64>>,
+    pose_noise: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -403,6 +405,16 @@ impl Scenario {
                 Some(h) => cx.finite("ugv.heading", h)?,
                 None => 0.0,
             },
+            accel: g
+                .accel
+                .as_ref()
+                .map(|a| cx.positive("ugv.accel", a))
+                .transpose()?,
+            pose_noise: g
+                .pose_noise
+                .as_ref()
+                .map(|n| cx.non_negative("ugv.pose_noise", n))
+                .transpose()?,
         };
 
         let seed = seed.or(raw.seed).unwrap_or(DEFAULT_SEED);

@@ -108,6 +108,7 @@ impl World {
             },
             ugv: UgvBody {
                 pose: Pose::new(params.depot, params.ugv.heading),
+                speed: 0.0,
             },
             clock: Clock::new(scenario.sim.dt),
             max_time: scenario.sim.max_time,
@@ -258,6 +259,8 @@ impl World {
                     speed: p.ugv.speed,
                     turn_rate: p.ugv.turn_rate,
                     heading: p.ugv.heading,
+                    accel: p.ugv.accel,
+                    pose_noise: p.ugv.pose_noise,
                 },
                 rendezvous_radius: p.rendezvous_radius,
                 on_abandon: p.on_abandon,
@@ -431,6 +434,8 @@ impl World {
     /// A tick landed: refuelling goes on (the UGV is held still under the UAV; in the landing
     /// tick it could not know yet).
     fn refuel_tick(&mut self, sink: &mut dyn EventSink) -> bool {
+        // The UAV on it holds the UGV still.
+        self.ugv.speed = 0.0;
         self.move_external_ugv(sink);
         if self.refuel_left > 0 {
             self.refuel_left -= 1;
