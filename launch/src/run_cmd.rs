@@ -254,6 +254,9 @@ pub fn run(args: &RunArgs, out: &mut dyn std::io::Write) -> Result<u8, CliError>
     if args.ros2.enabled() {
         args.ros2.domain().map_err(CliError::Input)?;
     }
+    args.ros2
+        .check(args.mode == protocol::wire::Mode::Realtime, args.rtf)
+        .map_err(CliError::Input)?;
     let drawn = crate::drawn::Drawn::new(args.events.as_deref(), &args.draw);
     drawn.check(&args.scenario)?;
     let launcher = Launcher {

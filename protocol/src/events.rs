@@ -237,6 +237,12 @@ pub enum UgvFaultKind {
     /// Moved beyond the declared limits by more than the rendezvous radius: its pose cannot be
     /// trusted for judging a landing.
     Teleport,
+    /// Stamped so far from the mission clock that no pose can be had for a tick (another
+    /// clock: `--clock` names the robot's).
+    Offset,
+    /// Fallen so far behind its commands that it can no longer reach the site before the UAV's
+    /// fuel above its reserve runs out.
+    Lag,
 }
 
 impl UgvFaultKind {
@@ -250,6 +256,8 @@ impl UgvFaultKind {
             UgvFaultKind::Silent => "silent",
             UgvFaultKind::TooFast => "too_fast",
             UgvFaultKind::Teleport => "teleport",
+            UgvFaultKind::Offset => "offset",
+            UgvFaultKind::Lag => "lag",
         }
     }
 }

@@ -28,6 +28,59 @@ pub struct Ros2Args {
     /// opens the --ros2 session (docs/ros2.md, "An external UGV").
     #[arg(long, value_enum, default_value_t = UgvBody::Internal, value_name = "WHO")]
     pub ugv: UgvBody,
+    /// Whose clock the mission runs on (real time, docs/ros2.md "Clocks"): tether publishes
+    /// /clock; external follows the graph's /clock as a use_sim_time node does (a simulator
+    /// is the time master); system is the wall clock (ROS time = UNIX time, rtf 1).
+    #[arg(long, value_enum, default_value_t = ClockKind::Tether, value_name = "WHOSE")]
+    pub clock: ClockKind,
+    /// s of the clock's time: the oldest odometry sample a tick's pose is extrapolated from
+    /// (by its twist) when none brackets the tick.
+    #[arg(long, default_value_t = DEFAULT_ODOM_MAX_AGE, value_parser = odom_max_age, value_name = "S")]
+    pub odom_max_age: f64,
+    /// The odometry frame taken besides `map`: its first pose is the depot, facing the
+    /// scenario's heading (no /tf needed).
+    #[arg(long, default_value = DEFAULT_ODOM_FRAME, value_name = "FRAME")]
+    pub odom_frame: String,
+}
+
+/// s: `--odom-max-age`'s default.
+pub const DEFAULT_ODOM_MAX_AGE: f64 = 0.1;
+
+/// `--odom-frame`'s default: REP 105's odometry frame.
+pub const DEFAULT_ODOM_FRAME: &str = "odom";
+
+fn odom_max_age(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if !(v.is_finite() && v > 0.0 && v <= 10.0) {
+        return Err(format!(
+            "must be a positive number of seconds up to 10, got {s}"
+        ));
+    }
+    Ok(v)
+}
+
+/// Whose clock a mission runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum ClockKind {
+    /// tether's own: the world paces the ticks and publishes /clock.
+    #[default]
+    Tether,
+    /// The ROS 2 graph's /clock (a simulator's): a tick is due when it passes.
+    External,
+    /// The wall clock: ROS time is UNIX time; mission time starts at the first tick.
+    System,
+}
+
+impl ClockKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ClockKind::Tether => "tether",
+            ClockKind::External => "external",
+            ClockKind::System => "system",
+        }
+    }
 }
 
 /// Who moves the UGV.
@@ -83,7 +136,40 @@ impl Ros2Args {
         for e in &self.ros2_connect {
             v.extend(["--ros2-connect".into(), e.clone()]);
         }
+        if self.clock != ClockKind::Tether {
+            v.extend(["--clock".into(), self.clock.as_str().into()]);
+        }
+        if self.odom_max_age != DEFAULT_ODOM_MAX_AGE {
+            v.extend(["--odom-max-age".into(), self.odom_max_age.to_string()]);
+        }
+        if self.odom_frame != DEFAULT_ODOM_FRAME {
+            v.extend(["--odom-frame".into(), self.odom_frame.clone()]);
+        }
         v
+    }
+
+    /// What the flags cannot mean together, for a mission in real time or not: a clock other
+    /// than tether's needs the ROS 2 session and real time, and the wall clock runs at rtf 1.
+    pub fn check(&self, realtime: bool, rtf: f64) -> Result<(), String> {
+        let clock = self.clock.as_str();
+        if self.clock != ClockKind::Tether {
+            if !self.enabled() {
+                return Err(format!(
+                    "--clock {clock} needs --ros2 or --ugv external: the clock comes from the ROS 2 graph"
+                ));
+            }
+            if !realtime {
+                return Err(format!(
+                    "--clock {clock} needs --mode realtime: another clock moves on its own"
+                ));
+            }
+        }
+        if self.clock == ClockKind::System && rtf != 1.0 {
+            return Err(format!(
+                "--clock system runs at the wall clock's pace: --rtf must be 1, got {rtf}"
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -192,6 +278,9 @@ pub enum OdometrySample {
 /// The open ROS 2 side.
 pub struct Ros2Bus {
     session: zenoh::Session,
+    clock_kind: ClockKind,
+    /// `--clock external`: the graph's /clock, as it arrives.
+    clock_in: Option<(ClockFeed, zenoh::pubsub::Subscriber<()>)>,
     outs: Vec<(Topic, Out)>,
     external: Option<ExternalIo>,
     /// Held for as long as the node is in the graph.
@@ -251,8 +340,14 @@ impl Ros2Bus {
             true => Some(ExternalIo::open(&session, domain, &zid, &mut tokens).await?),
             false => None,
         };
+        let clock_in = match args.clock {
+            ClockKind::External => Some(clock_subscriber(&session, domain).await?),
+            _ => None,
+        };
         Ok(Self {
             session,
+            clock_kind: args.clock,
+            clock_in,
             outs,
             external,
             tokens,
@@ -273,6 +368,9 @@ impl Ros2Bus {
     /// the log, and again while it awaits the robot's answer (the robot answers a repeated tick
     /// with the same odometry).
     pub async fn clock(&mut self, t: f64) {
+        if self.clock_kind != ClockKind::Tether {
+            return;
+        }
         if let Some((_, out)) = self.outs.iter_mut().find(|o| o.0 == Topic::Clock) {
             out.put(crate::ros2::clock(t)).await;
         }
@@ -296,10 +394,16 @@ impl Ros2Bus {
         }
     }
 
+    /// The graph's /clock as it arrives (`--clock external`).
+    pub fn clock_feed(&self) -> Option<ClockFeed> {
+        self.clock_in.as_ref().map(|(f, _)| f.clone())
+    }
+
     /// A log line, with its JSON text: its messages wait for [`Ros2Bus::publish`]. With an
-    /// external UGV the clock is not the log's: [`Ros2Bus::drive`] publishes it a tick ahead.
+    /// external UGV the clock is not the log's: the world publishes it a tick ahead; on another
+    /// clock than tether's, nobody in tether publishes /clock.
     pub fn line(&mut self, line: &LogLine, json: &str) {
-        let own_clock = self.external.is_some();
+        let own_clock = self.external.is_some() || self.clock_kind != ClockKind::Tether;
         let msgs = self.translator.line(line, json);
         self.pending.extend(
             msgs.into_iter()
@@ -319,11 +423,77 @@ impl Ros2Bus {
 
     /// Closes the session (at most a second).
     pub async fn close(self) {
+        drop(self.clock_in);
         drop(self.external);
         drop(self.outs);
         drop(self.tokens);
         let _ = tokio::time::timeout(std::time::Duration::from_secs(1), self.session.close()).await;
     }
+}
+
+/// The graph's /clock as it arrives: the newest ROS time (ns), the samples dropped, and a
+/// wake-up for whoever waits on it. Untrusted bytes: each sample is decoded by
+/// `ugv::decode_clock`; one that does not decode, or goes back in time, only counts.
+#[derive(Debug, Clone, Default)]
+pub struct ClockFeed {
+    inner: std::sync::Arc<ClockState>,
+}
+
+#[derive(Debug, Default)]
+struct ClockState {
+    /// ns of ROS time, plus one (0: none yet).
+    newest: std::sync::atomic::AtomicU64,
+    dropped: std::sync::atomic::AtomicU64,
+    notify: tokio::sync::Notify,
+}
+
+impl ClockFeed {
+    /// s of ROS time: the newest clock heard, if any.
+    pub fn newest(&self) -> Option<f64> {
+        match self.inner.newest.load(std::sync::atomic::Ordering::Acquire) {
+            0 => None,
+            n => Some((n - 1) as f64 * 1e-9),
+        }
+    }
+
+    /// Samples dropped: undecodable, or earlier than one already heard.
+    pub fn dropped(&self) -> u64 {
+        self.inner.dropped.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// Waits for the next clock sample, at most `wall`.
+    pub async fn changed(&self, wall: std::time::Duration) {
+        let _ = tokio::time::timeout(wall, self.inner.notify.notified()).await;
+    }
+
+    /// A sample's payload.
+    pub fn feed(&self, bytes: &[u8]) {
+        use std::sync::atomic::Ordering;
+        let Ok(ns) = ugv::decode_clock(bytes) else {
+            self.inner.dropped.fetch_add(1, Ordering::Relaxed);
+            return;
+        };
+        let before = self.inner.newest.fetch_max(ns + 1, Ordering::AcqRel);
+        if before > ns + 1 {
+            self.inner.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+        self.inner.notify.notify_waiters();
+    }
+}
+
+async fn clock_subscriber(
+    session: &zenoh::Session,
+    domain: u32,
+) -> Result<(ClockFeed, zenoh::pubsub::Subscriber<()>), String> {
+    let feed = ClockFeed::default();
+    let sink = feed.clone();
+    let key = graph::key(domain, "/clock", crate::ros2::CLOCK);
+    let sub = session
+        .declare_subscriber(key)
+        .callback(move |s| sink.feed(&s.payload().to_bytes()))
+        .await
+        .map_err(|e| format!("ROS 2 subscriber /clock: {e}"))?;
+    Ok((feed, sub))
 }
 
 async fn declare(

@@ -13,7 +13,7 @@
 //! new one joins.
 
 use crate::clock::Clock;
-use crate::robot::{ExternalUgv, Judged, OdometryCounts};
+use crate::robot::{ExternalUgv, Frame, Judged, OdometryCounts};
 use crate::scenario::Scenario;
 use crate::sink::EventSink;
 use crate::stats::Summary;
@@ -177,6 +177,15 @@ impl WorldDriver {
         self.world.start(protocol::VERSION, sink);
         // An external UGV's first odometry is its pose at t_0 (the shell awaited it).
         self.judge_robot(sink);
+    }
+
+    /// Logs `mission_start`, then ends the mission failed for `reason`: it could not start
+    /// (no clock to run on), and the log says so like any other end.
+    pub fn start_failed(&mut self, reason: &str, sink: &mut dyn EventSink) {
+        self.out
+            .push_back(WorldOut::Spec(Box::new(self.spec.clone())));
+        self.world.start(protocol::VERSION, sink);
+        self.end(reason.to_string(), sink);
     }
 
     /// Real time: a lost UGV agent whose successor has not joined within `seconds` of sim time
@@ -434,18 +443,39 @@ impl WorldDriver {
     /// `--ugv external` (real time only): the UGV is a robot outside tether. From here on the
     /// UGV agent's commands are only handed out ([`WorldDriver::ugv_twist`]) and each tick's
     /// pose is the robot's odometry ([`WorldDriver::odometry`]), awaited for the radio's bound
-    /// or `floor` s of sim time (the shell's wall-clock floor), whichever is longer.
-    pub fn set_external_ugv(&mut self, floor: f64) {
+    /// or `floor` s of sim time (the shell's wall-clock floor), whichever is longer; a tick's
+    /// pose may be extrapolated from a sample at most `max_age` s old.
+    pub fn set_external_ugv(&mut self, floor: f64, max_age: f64) {
         let dt = self.world.clock().dt;
-        self.robot = Some(ExternalUgv::new(&self.spec.spec, dt, floor));
+        self.robot = Some(ExternalUgv::new(&self.spec.spec, dt, floor, max_age));
         self.world.set_external_ugv();
     }
 
-    /// An odometry sample off the network, decoded and in frame `map`: stamped `stamp` (s).
-    pub fn odometry(&mut self, stamp: f64, pose: planner_core::Pose) {
+    /// An odometry sample off the network, decoded: stamped `stamp` (s of mission time), the
+    /// pose in `frame`, the robot's twist (m/s, rad/s).
+    pub fn odometry(
+        &mut self,
+        stamp: f64,
+        frame: Frame,
+        pose: planner_core::Pose,
+        twist: (f64, f64),
+    ) {
         if let Some(r) = &mut self.robot {
-            r.odometry(stamp, pose);
+            r.odometry(stamp, frame, pose, twist);
         }
+    }
+
+    /// Whether the tick awaited has a pose now, if only extrapolated from a sample within the
+    /// max age (what the shell takes once the tick's time plus that age has passed).
+    pub fn odometry_extrapolable(&self) -> bool {
+        self.robot
+            .as_ref()
+            .is_some_and(|r| r.can_extrapolate(r.awaiting()))
+    }
+
+    /// s: the max age of a sample a tick's pose is extrapolated from (0 without a robot).
+    pub fn odometry_max_age(&self) -> f64 {
+        self.robot.as_ref().map_or(0.0, |r| r.max_age())
     }
 
     /// A sample on the odometry topic that was not odometry in frame `map`.
@@ -480,6 +510,9 @@ impl WorldDriver {
         let c = self.ugv_cmd;
         let (rotate, drive, _) =
             crate::physics::clamp_ugv(&self.spec.spec.ugv, c.rotate, c.drive, dt, None);
+        if let Some(r) = &mut self.robot {
+            r.promise(drive);
+        }
         Some((drive / dt, rotate / dt))
     }
 
@@ -496,16 +529,37 @@ impl WorldDriver {
             Judged::Pose(p) | Judged::Repeated(p) => self.world.next_ugv_pose(p, None),
             Judged::Reported(p, f) => self.world.next_ugv_pose(p, Some(f)),
             Judged::Fatal(f) => {
-                self.say(format!(
-                    "world-sim: external UGV {}: {}: landing the UAV where it is",
-                    f.kind.as_str(),
-                    f.detail
-                ));
-                self.world.ugv_fault_failsafe(f, sink);
-                self.done = true;
+                self.robot_fatal(f, sink);
+                return true;
             }
         }
+        let behind = r.behind_m();
+        if tick > 0
+            && let Some(detail) = self.world.ugv_lag(behind, self.pending_site())
+        {
+            let kind = protocol::events::UgvFaultKind::Lag;
+            self.robot_fatal(crate::robot::UgvFault { kind, detail }, sink);
+        }
         self.done
+    }
+
+    /// The site the UAV's command for this tick publishes, if it does.
+    fn pending_site(&self) -> Option<nalgebra::Point2<f64>> {
+        self.uav_cmd.events.iter().rev().find_map(|e| match e {
+            planner_core::online::PlannerEvent::SiteUpdate { site, .. } => Some(*site),
+            _ => None,
+        })
+    }
+
+    /// A robot's breach that leaves the mission unsafe: the UAV is landed where it is.
+    fn robot_fatal(&mut self, f: crate::robot::UgvFault, sink: &mut dyn EventSink) {
+        self.say(format!(
+            "world-sim: external UGV {}: {}: landing the UAV where it is",
+            f.kind.as_str(),
+            f.detail
+        ));
+        self.world.ugv_fault_failsafe(f, sink);
+        self.done = true;
     }
 
     /// Real time: lands the UAV and ends the mission if an agent is silent, or if this tick

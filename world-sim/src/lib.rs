@@ -18,6 +18,8 @@ pub mod fault_args;
 mod judge;
 #[cfg(feature = "net")]
 pub mod limit_args;
+#[cfg(feature = "net")]
+mod mission_clock;
 mod physics;
 #[cfg(feature = "net")]
 pub mod policy_args;

@@ -1,16 +1,21 @@
 //! The world process's side of an external UGV (`--ugv external`, docs/ros2.md): it hands each
-//! tick's twist and clock to the ROS 2 session, and awaits the robot's odometry for the tick,
-//! at most the radio's bound, republishing the clock meanwhile (a clock lost under congestion
-//! does not make a robot silent). What arrives is decoded here and judged by the driver
-//! (`robot::ExternalUgv`); what is not odometry in frame `map` is counted and named once.
+//! tick's twist to the ROS 2 session and awaits the robot's pose at the next tick's time. On
+//! tether's clock it publishes that time on `/clock` when it is due, and again on a fixed
+//! schedule while it waits (a clock lost under congestion does not make a robot silent); on
+//! another clock it waits for that clock to pass it. A pose is in when a sample at or after the
+//! tick's time has come (interpolated), or once the tick's time plus `--odom-max-age` has passed
+//! with a sample that recent (extrapolated). What arrives is decoded here, its stamp put on
+//! mission time, and judged by the driver (`robot::ExternalUgv`); what is not odometry in frame
+//! `map` or the odometry frame is counted and named once.
 
 use crate::driver::WorldDriver;
+use crate::mission_clock::MissionClock;
+use crate::robot::Frame;
 use nalgebra::Point2;
 use planner_core::Pose;
 use protocol::ros2::FRAME;
 use protocol::ros2::ugv::decode_odometry;
-use protocol::ros2_bus::OdometrySample;
-use protocol::ros2_bus::Ros2Bus;
+use protocol::ros2_bus::{ClockKind, OdometrySample, Ros2Bus};
 use std::time::{Duration, Instant};
 
 /// Wall clock between repeated clocks while the first odometry is awaited.
@@ -27,44 +32,71 @@ enum Drop {
     Type,
 }
 
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub(crate) struct RobotIo {
     said: [bool; 3],
+    /// The odometry frame taken besides `map` (`--odom-frame`).
+    odom_frame: String,
+}
+
+/// What one wait for a tick's pose may do: its time, when it gives up, and on tether's clock
+/// how often it repeats the clock.
+struct Wait {
+    t: f64,
+    give_up: Instant,
+    reclock: Option<Duration>,
 }
 
 impl RobotIo {
-    /// Before the mission: the clock at t = 0 until the robot answers, at most `timeout_s`
-    /// (the join timeout). Without an answer the driver's start ends the mission as silent.
+    pub(crate) fn new(odom_frame: &str) -> Self {
+        Self {
+            said: [false; 3],
+            odom_frame: odom_frame.to_string(),
+        }
+    }
+
+    /// Before the mission: the robot's pose at t = 0, at most `timeout_s` (the join timeout).
+    /// On tether's clock /clock = 0 is published every 100 ms meanwhile. Without an answer the
+    /// driver's start ends the mission as silent.
     pub(crate) async fn first_pose(
         &mut self,
         ros2: &mut Option<Ros2Bus>,
         driver: &mut WorldDriver,
+        clock: &MissionClock,
         timeout_s: f64,
     ) {
-        if let Some(r) = ros2 {
+        let own = clock.kind() == ClockKind::Tether;
+        if own && let Some(r) = ros2 {
             r.clock(0.0).await;
         }
-        let wall = Duration::from_secs_f64(timeout_s);
-        if !self
-            .await_tick(ros2, driver, 0.0, wall, FIRST_RECLOCK)
-            .await
-        {
+        let wait = Wait {
+            t: 0.0,
+            give_up: Instant::now() + Duration::from_secs_f64(timeout_s),
+            reclock: own.then_some(FIRST_RECLOCK),
+        };
+        if !self.await_tick(ros2, driver, clock, wait).await {
+            let asked = if own {
+                "answered /clock at t = 0"
+            } else {
+                "arrived"
+            };
             protocol::say!(
-                "world-sim: no odometry on /tether/ugv/odom answered /clock at t = 0 within {timeout_s} s (--join-timeout): is the robot running, on this ROS domain, and connected to the router --ros2-connect names?"
+                "world-sim: no odometry on /tether/ugv/odom {asked} within {timeout_s} s (--join-timeout): is the robot running, on this ROS domain, and connected to the router --ros2-connect names?"
             );
         }
     }
 
-    /// The tick's twist out at once, the next clock when the next tick is due (`due`, on the
-    /// wall clock), then the robot's odometry for it awaited for the radio's bound (scaled to
-    /// the wall clock by `rtf`). Topics are not ordered against each other on the way (a ROS 2
-    /// executor, like rmw_zenoh's Python stand-ins, may hand a robot the clock first), so the
-    /// twist gets the rest of the tick's wall time to arrive before the robot integrates it.
+    /// The tick's twist out at once; when the next tick is due (`due`, on the wall clock),
+    /// on tether's clock that time on /clock; then the robot's pose for it awaited for the
+    /// radio's bound (scaled to the wall clock by the clock's rate). Topics are not ordered
+    /// against each other on the way (a ROS 2 executor, like rmw_zenoh's Python stand-ins, may
+    /// hand a robot the clock first), so the twist gets the rest of the tick's wall time to
+    /// arrive before the robot integrates it.
     pub(crate) async fn drive(
         &mut self,
         ros2: &mut Option<Ros2Bus>,
         driver: &mut WorldDriver,
-        rtf: f64,
+        clock: &MissionClock,
         due: Option<Instant>,
     ) {
         let Some(twist) = driver.ugv_twist() else {
@@ -74,48 +106,75 @@ impl RobotIo {
             return;
         };
         let t = driver.clock().at(tick);
+        let own = clock.kind() == ClockKind::Tether;
         if let Some(r) = ros2.as_mut() {
             r.twist(twist).await;
-            if let Some(due) = due {
-                tokio::time::sleep_until(due.into()).await;
+            match (own, due) {
+                (true, Some(due)) => tokio::time::sleep_until(due.into()).await,
+                (false, _) => clock.wait_until(t).await,
+                _ => {}
             }
             r.clock(t).await;
         }
-        let wall = Duration::from_secs_f64(bound / rtf);
-        let every = (wall / 4).max(MIN_RECLOCK);
-        self.await_tick(ros2, driver, t, wall, every).await;
+        let wall = Duration::from_secs_f64(bound / clock.rate()).max(crate::shell::SILENCE_FLOOR);
+        let wait = Wait {
+            t,
+            give_up: Instant::now() + wall,
+            reclock: own.then_some((wall / 4).max(MIN_RECLOCK)),
+        };
+        self.await_tick(ros2, driver, clock, wait).await;
     }
 
-    /// Feeds samples to the driver until the awaited tick's odometry is in (true) or `wall`
-    /// has passed, republishing the clock at `t` every `every`.
+    /// Feeds samples to the driver until the awaited tick's pose is in (true) or the wait
+    /// gives up, republishing the clock on tether's schedule.
     async fn await_tick(
         &mut self,
         ros2: &mut Option<Ros2Bus>,
         driver: &mut WorldDriver,
-        t: f64,
-        wall: Duration,
-        every: Duration,
+        clock: &MissionClock,
+        w: Wait,
     ) -> bool {
-        let deadline = Instant::now() + wall;
         let Some(ros2) = ros2.as_mut() else {
             return false;
         };
+        // Extrapolation is taken once the tick's time plus the max age has come.
+        let max_age = driver.odometry_max_age();
+        let extrapolate_at = clock
+            .due(w.t + max_age)
+            .unwrap_or_else(Instant::now)
+            .min(w.give_up);
+        let mut next_clock = w.reclock.map(|e| Instant::now() + e);
         while driver.awaiting_odometry().is_some() {
-            let reclock = (Instant::now() + every).min(deadline);
-            let got = tokio::select! {
-                s = ros2.odometry() => Some(s),
-                _ = tokio::time::sleep_until(reclock.into()) => None,
-            };
-            match got {
-                Some(s) => self.feed(driver, s),
-                None if Instant::now() >= deadline => return false,
-                None => ros2.clock(t).await,
+            let now = Instant::now();
+            if now >= extrapolate_at && driver.odometry_extrapolable() {
+                return true;
+            }
+            if now >= w.give_up {
+                return false;
+            }
+            let mut wake = w.give_up;
+            if now < extrapolate_at {
+                wake = wake.min(extrapolate_at);
+            }
+            if let Some(c) = next_clock {
+                wake = wake.min(c);
+            }
+            tokio::select! {
+                s = ros2.odometry() => self.feed(driver, clock, s),
+                _ = tokio::time::sleep_until(wake.into()) => {
+                    if let (Some(c), Some(every)) = (next_clock, w.reclock)
+                        && Instant::now() >= c
+                    {
+                        ros2.clock(w.t).await;
+                        next_clock = Some(c + every);
+                    }
+                }
             }
         }
         true
     }
 
-    fn feed(&mut self, driver: &mut WorldDriver, sample: OdometrySample) {
+    fn feed(&mut self, driver: &mut WorldDriver, clock: &MissionClock, sample: OdometrySample) {
         let bytes = match sample {
             OdometrySample::Payload(b) => b,
             OdometrySample::WrongType(key) => {
@@ -126,16 +185,20 @@ impl RobotIo {
             }
         };
         match decode_odometry(&bytes) {
-            Ok(o) if o.frame_id == FRAME => {
-                let pose = Pose::new(Point2::new(o.x, o.y), o.yaw);
-                driver.odometry(o.stamp(), pose);
-            }
             Ok(o) => {
-                let msg = format!(
-                    "odometry in frame {:?} dropped: the world needs poses in {FRAME:?} (the scenario's axes)",
-                    o.frame_id
-                );
-                self.drop(driver, Drop::Frame, msg);
+                let frame = if o.frame_id == FRAME {
+                    Frame::Map
+                } else if o.frame_id == self.odom_frame {
+                    Frame::Odom
+                } else {
+                    let msg = format!(
+                        "odometry in frame {:?} dropped: the world takes poses in {FRAME:?} (the scenario's axes) or in {:?} (--odom-frame: its first pose is the depot)",
+                        o.frame_id, self.odom_frame
+                    );
+                    return self.drop(driver, Drop::Frame, msg);
+                };
+                let pose = Pose::new(Point2::new(o.x, o.y), o.yaw);
+                driver.odometry(clock.to_mission(o.stamp()), frame, pose, o.twist);
             }
             Err(e) => self.drop(
                 driver,

@@ -5,6 +5,7 @@
 
 use crate::driver::{WorldDriver, WorldOut};
 use crate::fault_args::FaultArgs;
+use crate::mission_clock::MissionClock;
 use crate::policy_args::PolicyArgs;
 use crate::scenario::Scenario;
 use crate::sink::{EventSink, JsonlSink, NullSink};
@@ -98,6 +99,9 @@ pub async fn run_role(args: WorldArgs) -> u8 {
             "--ugv external needs --mode realtime: a robot outside tether moves on the wall clock"
                 .into(),
         );
+    }
+    if let Err(e) = args.ros2.check(args.net.mode == Mode::Realtime, args.rtf) {
+        return usage(e);
     }
     for w in scenario.bound_warnings() {
         protocol::say!("world-sim: {w}");
@@ -325,39 +329,6 @@ impl WorldIo {
 /// awaited at least this long too.
 pub const SILENCE_FLOOR: Duration = Duration::from_secs(1);
 
-/// Real time: a tick due this long ago on the wall clock means the world itself was stalled
-/// (stopped, or starved of the CPU); it goes on from where it is instead of bursting through
-/// the missed ticks.
-pub const STALL: Duration = Duration::from_millis(250);
-
-/// Real time: the wall-clock instant each tick is due, from the moment the mission started.
-struct Pacer {
-    started: Instant,
-    rtf: f64,
-    realtime: bool,
-}
-
-impl Pacer {
-    /// Waits until sim time `t` (s) is due. If it was due over [`STALL`] ago the clock is
-    /// re-anchored so that it is due now, and the stall is returned (for the operator).
-    async fn wait(&mut self, t: f64) -> Option<Duration> {
-        let due = self.due(t)?;
-        let late = Instant::now().saturating_duration_since(due);
-        if late >= STALL {
-            self.started += late;
-            return Some(late);
-        }
-        tokio::time::sleep_until(due.into()).await;
-        None
-    }
-
-    /// When sim time `t` (s) is due on the wall clock; `None` in lockstep (nothing is paced).
-    fn due(&self, t: f64) -> Option<Instant> {
-        self.realtime
-            .then(|| self.started + Duration::from_secs_f64(t / self.rtf))
-    }
-}
-
 /// Waits for both agents, unless told to stop first (then there is no mission to end).
 async fn join_or_stop(
     io: &mut WorldIo,
@@ -383,7 +354,8 @@ fn new_driver(args: &WorldArgs, scenario: &Scenario) -> WorldDriver {
         driver.set_silence_floor(SILENCE_FLOOR.as_secs_f64() * args.rtf);
     }
     if args.ros2.external_ugv() {
-        driver.set_external_ugv(SILENCE_FLOOR.as_secs_f64() * args.rtf);
+        let floor = SILENCE_FLOOR.as_secs_f64() * args.rtf;
+        driver.set_external_ugv(floor, args.ros2.odom_max_age);
     }
     driver
 }
@@ -409,7 +381,7 @@ async fn conclude(
     driver: &WorldDriver,
     tee: &mut TelemetrySink<'_>,
     stopped: Option<protocol::stop::StopCause>,
-    (mode, wall): (Mode, f64),
+    (mode, wall, clock): (Mode, f64, Option<&'static str>),
 ) -> u8 {
     let summary = driver.summary();
     let code = match stopped {
@@ -426,6 +398,7 @@ async fn conclude(
     let acks = io.finish(driver, agents_code).await;
     let mut line = summary_line(summary, mode, bus.rejects(), acks, wall);
     line.odometry = driver.odometry_counts();
+    line.clock = clock;
     println!("{line}");
     if let Some(r) = tee.ros2.take() {
         r.close().await;
@@ -436,7 +409,6 @@ async fn conclude(
 /// One tick of the world process: paced, handed out, its commands gathered, the external UGV
 /// driven, stepped and published.
 struct Tick<'a> {
-    args: &'a WorldArgs,
     /// Lockstep: how long a tick waits for a command the world still expects.
     stall: Duration,
     robot: &'a mut crate::robot_io::RobotIo,
@@ -448,7 +420,7 @@ impl Tick<'_> {
         io: &mut WorldIo,
         driver: &mut WorldDriver,
         tee: &mut TelemetrySink<'_>,
-        pace: &mut Pacer,
+        pace: &mut MissionClock,
     ) -> Result<(), u8> {
         let clock = driver.clock();
         if let Some(stalled) = pace.wait(clock.now()).await {
@@ -463,9 +435,7 @@ impl Tick<'_> {
         let next = pace.due(clock.at(clock.tick + 1));
         io.flush(driver).await?;
         io.gather(driver, next, self.stall, tee).await?;
-        self.robot
-            .drive(&mut tee.ros2, driver, self.args.rtf, next)
-            .await;
+        self.robot.drive(&mut tee.ros2, driver, pace, next).await;
         driver.step(tee);
         tee.publish().await;
         Ok(())
@@ -499,31 +469,29 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         ros2,
     };
     let mut driver = new_driver(args, scenario);
-    let mut robot = crate::robot_io::RobotIo::default();
-    if args.ros2.external_ugv() {
-        robot
-            .first_pose(&mut tee.ros2, &mut driver, args.join_timeout)
-            .await;
+    let realtime = args.net.mode == Mode::Realtime;
+    let feed = tee.ros2.as_ref().and_then(|r| r.clock_feed());
+    let mut pace = MissionClock::new(args.ros2.clock, args.rtf, realtime, feed);
+    let mut robot = crate::robot_io::RobotIo::new(&args.ros2.odom_frame);
+    if let Err(code) = start(args, &mut driver, &mut pace, &mut robot, &mut tee).await {
+        return code;
     }
-    driver.start(&mut tee);
     if let Err(code) = io.flush(&mut driver).await {
         return code;
     }
-    let realtime = args.net.mode == Mode::Realtime;
-    let mut pace = Pacer {
-        started: Instant::now(),
-        rtf: args.rtf,
-        realtime,
-    };
     if realtime {
         // `tether run` times scripted process faults (--kill, --restart) from this line.
-        protocol::say!("{MISSION_STARTED} (rtf {})", args.rtf);
+        protocol::say!(
+            "{MISSION_STARTED} (rtf {}, clock {})",
+            args.rtf,
+            args.ros2.clock.as_str()
+        );
     }
     // Lockstep: a tick that waits this long for a command the world still expects ends the
     // mission (the same patience as for joining).
     let stall = Duration::from_secs_f64(args.join_timeout);
     // The wall clock since the start, stalls included (the pacer's own anchor moves past them).
-    let began = pace.started;
+    let began = Instant::now();
     let mut last_progress = Instant::now();
     let mut stopped = None;
     while !driver.done() {
@@ -534,7 +502,6 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
             break;
         }
         let tick = Tick {
-            args,
             stall,
             robot: &mut robot,
         };
@@ -563,12 +530,61 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
         &driver,
         &mut tee,
         stopped,
-        (args.net.mode, wall),
+        (
+            args.net.mode,
+            wall,
+            (args.net.mode == Mode::Realtime && args.ros2.enabled())
+                .then(|| args.ros2.clock.as_str()),
+        ),
     )
     .await;
     bus.close().await;
     protocol::shell::report_rss("world-sim");
     code
+}
+
+/// Starts the mission on its clock: an external clock is awaited first (at most the join
+/// timeout; without one the mission ends failed, logged); another clock than tether's starts
+/// before the robot's first pose is awaited (its stamps need the epoch), tether's after it.
+async fn start(
+    args: &WorldArgs,
+    driver: &mut WorldDriver,
+    pace: &mut MissionClock,
+    robot: &mut crate::robot_io::RobotIo,
+    tee: &mut TelemetrySink<'_>,
+) -> Result<(), u8> {
+    use protocol::ros2_bus::ClockKind;
+    let kind = pace.kind();
+    if kind == ClockKind::External {
+        protocol::say!(
+            "world-sim: waiting for /clock from the ROS 2 graph (--clock external), at most {} s (--join-timeout)",
+            args.join_timeout
+        );
+        if !pace
+            .await_source(Duration::from_secs_f64(args.join_timeout))
+            .await
+        {
+            let reason = format!(
+                "no /clock arrived from the ROS 2 graph within {} s (--join-timeout): is the simulator running and publishing /clock on this ROS domain?",
+                args.join_timeout
+            );
+            driver.start_failed(&reason, tee);
+            return Ok(());
+        }
+    }
+    if kind != ClockKind::Tether {
+        pace.start();
+    }
+    if args.ros2.external_ugv() {
+        robot
+            .first_pose(&mut tee.ros2, driver, pace, args.join_timeout)
+            .await;
+    }
+    driver.start(tee);
+    if kind == ClockKind::Tether {
+        pace.start();
+    }
+    Ok(())
 }
 
 /// The summary line of a process run: the frames rejected anywhere in the mission (the

@@ -122,6 +122,10 @@ pub struct SummaryLine {
     /// `--ugv external`: the robot's odometry samples, by fate.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub odometry: Option<crate::robot::OdometryCounts>,
+    /// Real time on a ROS 2 graph (`--ros2`, `--ugv external`): whose clock it ran on
+    /// (`tether`, `external`, `system`); `rtf` is the rate that clock implied.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clock: Option<&'static str>,
 }
 
 /// Rejected frames per process (an agent that never acknowledged the end reports none).
@@ -144,6 +148,7 @@ impl SummaryLine {
             mode: None,
             rtf: None,
             odometry: None,
+            clock: None,
         }
     }
 }

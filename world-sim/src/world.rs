@@ -90,6 +90,8 @@ pub struct World {
     external_ugv: bool,
     /// The external UGV's pose at t_(n+1), with its report, for the tick being stepped.
     ugv_next: Option<(Pose, Option<UgvFault>)>,
+    /// The refuel site the UAV last published.
+    site: Option<Point2<f64>>,
 }
 
 impl World {
@@ -127,6 +129,7 @@ impl World {
             },
             external_ugv: false,
             ugv_next: None,
+            site: None,
         }
     }
 
@@ -145,6 +148,33 @@ impl World {
     /// log then (`too_fast`).
     pub fn next_ugv_pose(&mut self, pose: Pose, report: Option<UgvFault>) {
         self.ugv_next = Some((pose, report));
+    }
+
+    /// Why an external UGV can no longer make its rendezvous, if it cannot: from the pose handed
+    /// in for the end of this tick it needs longer to reach the site (`pending`, published this
+    /// tick, or the last one) than the UAV's fuel above its reserve lasts after the tick. That
+    /// is the invariant `tether check` holds every tick to, so the UAV is landed before it
+    /// breaks; `behind_m` (m short of what its commands asked) names the lag.
+    pub fn ugv_lag(&self, behind_m: f64, pending: Option<Point2<f64>>) -> Option<String> {
+        let (pose, _) = self.ugv_next.as_ref()?;
+        let site = pending.or(self.site)?;
+        let p = &self.params;
+        if self.uav.landed || (pose.position - site).norm() <= p.rendezvous_radius {
+            return None;
+        }
+        let burn = p.uav.burn_rate();
+        let endurance = (self.uav.fuel - burn * self.clock.dt - p.uav.reserve) / burn;
+        let need = planner_core::ugv_time_to_go(&p.ugv, *pose, site);
+        (need > endurance).then(|| {
+            format!(
+                "at t = {:.3} s the UGV at ({:.2}, {:.2}) needs {need:.2} s to the site ({:.2}, {:.2}) and the UAV's fuel lasts {endurance:.2} s: the robot is {behind_m:.2} m behind what its commands asked",
+                self.clock.at(self.clock.tick + 1),
+                pose.position.x,
+                pose.position.y,
+                site.x,
+                site.y
+            )
+        })
     }
 
     /// Whether the UGV stands still over this tick under the UAV's `action`: the UAV is
@@ -580,6 +610,7 @@ impl World {
                 reason,
             } => {
                 self.counters.site_updates += 1;
+                self.site = Some(*site);
                 if *reason == planner_core::online::SiteReason::Backtrack {
                     self.counters.backtrack(self.clock.tick);
                 }

@@ -69,6 +69,8 @@ pub struct Odometry {
     pub y: f64,
     /// rad about z, from the orientation quaternion.
     pub yaw: f64,
+    /// m/s forward and rad/s counter-clockwise (`twist.twist.linear.x`, `.angular.z`).
+    pub twist: (f64, f64),
 }
 
 impl Odometry {
@@ -159,8 +161,8 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Reads an odometry sample's stamp, frame and planar pose; the covariances and the twist are
-/// not used (the world judges motion from successive poses).
+/// Reads an odometry sample's stamp, frame, planar pose and planar twist (the world
+/// extrapolates a tick's pose from a recent sample by it); the covariances are not used.
 pub fn decode_odometry(bytes: &[u8]) -> Result<Odometry, OdometryError> {
     let mut r = Reader::new(bytes)?;
     let sec = r.i32()?;
@@ -172,11 +174,21 @@ pub fn decode_odometry(bytes: &[u8]) -> Result<Odometry, OdometryError> {
     let _child = r.string()?;
     let (x, y, _z) = (r.f64()?, r.f64()?, r.f64()?);
     let (qx, qy, qz, qw) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
-    // The rest of the message (two covariances and the twist) must be there too.
-    for _ in 0..(36 + 6 + 36) {
+    // The rest of the message (two covariances around the twist) must be there too.
+    let mut twist = [0.0; 6];
+    for _ in 0..36 {
         r.f64()?;
     }
-    if ![x, y, qx, qy, qz, qw].iter().all(|v| v.is_finite()) {
+    for v in &mut twist {
+        *v = r.f64()?;
+    }
+    for _ in 0..36 {
+        r.f64()?;
+    }
+    if ![x, y, qx, qy, qz, qw, twist[0], twist[5]]
+        .iter()
+        .all(|v| v.is_finite())
+    {
         return Err(OdometryError::NotFinite);
     }
     let norm = (qx * qx + qy * qy + qz * qz + qw * qw).sqrt();
@@ -190,7 +202,40 @@ pub fn decode_odometry(bytes: &[u8]) -> Result<Odometry, OdometryError> {
         x,
         y,
         yaw,
+        twist: (twist[0], twist[5]),
     })
+}
+
+/// Why a `/clock` sample was dropped.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ClockError {
+    #[error("{0} bytes, not the 12 of a rosgraph_msgs/msg/Clock")]
+    Size(usize),
+    #[error("not little-endian plain CDR")]
+    Encapsulation,
+    #[error("a negative time")]
+    Negative,
+    #[error("nanoseconds past a second ({0})")]
+    Nanoseconds(u32),
+}
+
+/// Reads a `rosgraph_msgs/msg/Clock` off the network: ns of ROS time.
+pub fn decode_clock(bytes: &[u8]) -> Result<u64, ClockError> {
+    let b: &[u8; 12] = bytes
+        .try_into()
+        .map_err(|_| ClockError::Size(bytes.len()))?;
+    if b[..2] != CDR_LE[..2] {
+        return Err(ClockError::Encapsulation);
+    }
+    let sec = i32::from_le_bytes([b[4], b[5], b[6], b[7]]);
+    let ns = u32::from_le_bytes([b[8], b[9], b[10], b[11]]);
+    if sec < 0 {
+        return Err(ClockError::Negative);
+    }
+    if ns >= 1_000_000_000 {
+        return Err(ClockError::Nanoseconds(ns));
+    }
+    Ok(sec as u64 * 1_000_000_000 + ns as u64)
 }
 
 /// An odometry sample as a robot would send it (tests, and the docs' example): stamped `t`
@@ -240,6 +285,16 @@ mod tests {
         assert_eq!(o.frame_id, "map");
         assert_eq!((o.x, o.y), (3.0, -4.0));
         assert!((o.yaw - 1.0).abs() < 1e-12);
+        assert_eq!(o.twist, (0.3, 0.1));
+    }
+
+    #[test]
+    fn a_clock_reads_back_and_bad_ones_are_named() {
+        assert_eq!(decode_clock(&crate::ros2::clock(2.5)), Ok(2_500_000_000));
+        assert_eq!(decode_clock(&[0; 3]), Err(ClockError::Size(3)));
+        let mut b = crate::ros2::clock(1.0);
+        b[8..12].copy_from_slice(&2_000_000_000u32.to_le_bytes());
+        assert_eq!(decode_clock(&b), Err(ClockError::Nanoseconds(2_000_000_000)));
     }
 
     #[test]
@@ -267,6 +322,7 @@ mod tests {
         #[test]
         fn any_bytes_give_a_value_or_an_error(bytes in proptest::collection::vec(any::<u8>(), 0..1200)) {
             let _ = decode_odometry(&bytes);
+            let _ = decode_clock(&bytes);
         }
 
         #[test]
