@@ -565,16 +565,18 @@ impl Walk {
     fn ugv_state(&mut self, t: f64, now: Pose, r: &mut Report) {
         let s = &self.spec;
         if let (Some(prev), Some(u)) = (self.ugv, self.prev_uav) {
-            let moved = (now.position - prev.position).norm();
-            let turned = normalize_angle(now.heading - prev.heading).abs();
-            // The engine holds the UGV still under a landed UAV; any implementation keeps it
-            // within its limits.
-            let still = self.strict && u.mode == UavMode::Landed;
-            let (dl, tl) = if still {
-                (0.0, 0.0)
-            } else {
-                (s.ugv.speed * s.dt, s.ugv.turn_rate * s.dt)
+            let motion = |a: Pose, b: Pose| {
+                (
+                    (b.position - a.position).norm(),
+                    normalize_angle(b.heading - a.heading).abs(),
+                )
             };
+            let (moved, turned) = motion(prev, now);
+            let before = self.prev_ugv.map_or((0.0, 0.0), |p| motion(p, prev));
+            // The engine holds the UGV still under a landed UAV; any implementation keeps it
+            // within its limits (with its declared noise, and coasting to a stop).
+            let still = self.strict && u.mode == UavMode::Landed;
+            let (dl, tl) = s.ugv.tick_allowance(s.dt, still, before);
             if moved > dl + TOL || turned > tl + TOL {
                 r.flag(Rule::UgvSpeed, format!(
                     "t={t}: UGV moved {moved:.6} m and turned {turned:.6} rad in a tick (limits {dl:.6} m, {tl:.6} rad)"

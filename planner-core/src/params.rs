@@ -86,6 +86,25 @@ impl UgvParams {
     pub fn noise_m(&self) -> f64 {
         self.pose_noise.unwrap_or(0.0)
     }
+
+    /// (m, rad): how far the UGV's pose may move and turn from one tick to the next, `dt` s
+    /// apart, as the world judges a robot and `tether check` a log: its limits, plus twice the
+    /// declared noise (both poses may stray). `still` (the UAV sits on it): nothing, but that a
+    /// robot with a declared acceleration coasts to a stop, which it may take up to `accel` to
+    /// do: no farther than the last tick's `prev` drive (itself measured between noisy poses,
+    /// so twice the noise more), turning within its turn rate (a turn in place does not move
+    /// the UAV off it).
+    pub fn tick_allowance(&self, dt: f64, still: bool, prev: (f64, f64)) -> (f64, f64) {
+        let noise = 2.0 * self.noise_m();
+        match (still, self.accel) {
+            (false, _) => (self.speed * dt + noise, self.turn_rate * dt),
+            (true, Some(_)) => (
+                (prev.0 + noise).min(self.speed * dt) + noise,
+                self.turn_rate * dt,
+            ),
+            (true, None) => (noise, 0.0),
+        }
+    }
 }
 
 /// What an abandoned target needs on its next visit. Public knowledge (operators know how their

@@ -9,7 +9,7 @@
 //! With a declared acceleration (`ugv.accel`) a tick's mean speed may change by at most
 //! `accel * dt` ([`drive_tick_ramped`]): the UGV speeds up, cruises, and brakes on the largest
 //! speed from which it still stops on the goal, so it never overshoots a site; it turns in place
-//! only once it has braked (a turn that fits in the tick's speed window is taken on the move).
+//! only at rest, and steers gently on the move.
 
 use nalgebra::Point2;
 use planner_core::{Pose, UgvParams, ugv_motion};
@@ -48,7 +48,19 @@ fn braking_speed(distance: f64, accel: f64, dt: f64) -> f64 {
     accel * ((dt * dt / 4.0 + 2.0 * distance / accel).sqrt() - dt / 2.0)
 }
 
-/// [`drive_tick`] under an acceleration bound `accel` (m/s²).
+/// rad: a heading error under which a moving UGV steers on rather than stopping to turn.
+const STEER_ON_RAD: f64 = 0.15;
+
+/// s: the time constant of steering on the move. Slower than a tick, so that a robot whose
+/// turn lags its command (a few tenths of a second) does not oscillate about the bearing.
+const STEER_S: f64 = 0.5;
+
+/// [`drive_tick`] under an acceleration bound `accel` (m/s²): at rest it turns in place
+/// (exactly, as the time-to-go counts) until it faces the goal's axis, and sets off on the tick
+/// its last turn fits in; then it speeds up,
+/// cruises and brakes on [`braking_speed`], steering gently; a heading error past
+/// [`STEER_ON_RAD`] brakes it to turn in place again. Within twice the declared pose noise it
+/// is at the goal.
 fn drive_tick_ramped(
     ugv: &UgvParams,
     accel: f64,
@@ -58,31 +70,29 @@ fn drive_tick_ramped(
     speed: f64,
 ) -> (f64, f64) {
     let dv = accel * dt;
-    // Straight on, slowing down as much as the bound allows.
-    let brake = (0.0, (speed.abs() - dv).max(0.0).copysign(speed) * dt);
+    let max_turn = ugv.turn_rate * dt;
+    let slowest = (speed.abs() - dv).max(0.0).copysign(speed) * dt;
     let m = ugv_motion(ugv, pose, goal);
     let dir = if m.reverse { -1.0 } else { 1.0 };
-    if m.distance <= AT_GOAL_M || speed * dir < 0.0 {
-        return brake;
+    let turn = m.rotation.clamp(-max_turn, max_turn);
+    if m.distance <= AT_GOAL_M.max(2.0 * ugv.noise_m()) || speed * dir < 0.0 {
+        return (0.0, slowest);
     }
-    let turn_time = m.rotation.abs() / ugv.turn_rate;
-    let slowest = (speed.abs() - dv).max(0.0) * dt;
-    if turn_time >= dt {
-        return if slowest > 0.0 {
-            brake
-        } else {
-            (m.rotation.signum() * ugv.turn_rate * dt, 0.0)
-        };
+    let moving = speed != 0.0;
+    if m.rotation.abs() > STEER_ON_RAD || (!moving && m.rotation.abs() > max_turn) {
+        return (turn, slowest);
     }
+    let steer = if moving {
+        (m.rotation * (dt / STEER_S).min(1.0)).clamp(-max_turn, max_turn)
+    } else {
+        turn
+    };
     let fastest = (speed.abs() + dv)
         .min(ugv.speed)
         .min(braking_speed(m.distance, accel, dt))
         * dt;
-    let drive = fastest.min(ugv.speed * (dt - turn_time)).min(m.distance);
-    if drive + AT_GOAL_M < slowest {
-        return brake;
-    }
-    (m.rotation, dir * drive)
+    let drive = fastest.min(m.distance).max(slowest.abs());
+    (steer, dir * drive)
 }
 
 /// The pose after applying one tick's (rotation, drive): the world's kinematics, shared so the
@@ -171,7 +181,7 @@ mod tests {
         let tol = 1e-9 * ugv.speed * dt;
         let in_window = (d / dt - v).abs() <= a * dt + tol / dt;
         let in_turn = r.abs() <= ugv.turn_rate * dt * (1.0 + 1e-12);
-        let in_drive = d.abs() <= ugv.speed * (dt - r.abs() / ugv.turn_rate) + tol;
+        let in_drive = d.abs() <= ugv.speed * dt + tol;
         ((), (), !(in_window && in_turn && in_drive))
     }
 

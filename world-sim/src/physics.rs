@@ -4,9 +4,8 @@
 //! (within `planner_core::online::SNAP_M`), which is what the planner's tick counting assumes.
 //! The UGV's command is one tick of rotate-then-drive; anything beyond the limits is clamped and
 //! counted as a rejected command. With a declared acceleration (`ugv.accel`) a tick's mean speed
-//! (drive / dt) differs from the last tick's by at most `accel * dt`: the robot brakes and speeds
-//! up over ticks, and a command that asks more is clamped (the rotation gives way to the drive,
-//! since a moving robot cannot stop at once).
+//! (drive / dt) differs from the last tick's by at most `accel * dt` (the robot brakes and speeds
+//! up over ticks), and it may turn while it drives.
 
 use nalgebra::Point2;
 use planner_core::online::SNAP_M;
@@ -67,9 +66,10 @@ impl UgvBody {
 
 /// One tick's (rotation rad, drive m) within the UGV's limits (|rotate| <= turn_rate * dt, then
 /// |drive| <= speed * (dt - |rotate| / turn_rate)), and whether it had to be clamped (a
-/// non-finite value counts as zero, clamped). With `speed_before` (m/s, the last tick's) and a
-/// declared acceleration, the drive is first held within `accel * dt * dt` of
-/// `speed_before * dt`, and the rotation shrinks to leave it the time.
+/// non-finite value counts as zero, clamped). A UGV with a declared acceleration turns while it
+/// drives, as a differential drive on the move does (|rotate| <= turn_rate * dt and
+/// |drive| <= speed * dt, each), and with `speed_before` (m/s, the last tick's) its drive is
+/// held within `accel * dt * dt` of `speed_before * dt`.
 pub fn clamp_ugv(
     ugv: &UgvParams,
     rotate: f64,
@@ -81,23 +81,17 @@ pub fn clamp_ugv(
     let mut clamped = !(rotate.is_finite() && drive.is_finite());
     let rotate = if rotate.is_finite() { rotate } else { 0.0 };
     let drive = if drive.is_finite() { drive } else { 0.0 };
-    let tol = ugv.speed * dt * LIMIT_TOL;
-    let mut d = drive.clamp(-ugv.speed * dt, ugv.speed * dt);
+    let r = rotate.clamp(-max_turn, max_turn);
+    clamped |= (rotate - r).abs() > max_turn * LIMIT_TOL;
+    let max_drive = match ugv.accel {
+        Some(_) => ugv.speed * dt,
+        None => (ugv.speed * (dt - r.abs() / ugv.turn_rate)).max(0.0),
+    };
+    let mut d = drive.clamp(-max_drive, max_drive);
     if let (Some(a), Some(v)) = (ugv.accel, speed_before) {
         let (lo, hi) = ((v - a * dt) * dt, (v + a * dt) * dt);
-        d = d.clamp(lo.max(-ugv.speed * dt), hi.min(ugv.speed * dt));
+        d = d.clamp(lo.max(-max_drive), hi.min(max_drive));
     }
-    // The turn gets the time the drive leaves.
-    let turn_room = (max_turn * (1.0 - d.abs() / (ugv.speed * dt))).max(0.0);
-    let r = rotate.clamp(-max_turn, max_turn);
-    let r = if speed_before.is_some() && ugv.accel.is_some() {
-        r.clamp(-turn_room, turn_room)
-    } else {
-        r
-    };
-    clamped |= (rotate - r).abs() > max_turn * LIMIT_TOL;
-    let max_drive = (ugv.speed * (dt - r.abs() / ugv.turn_rate)).max(0.0);
-    let d = d.clamp(-max_drive, max_drive);
-    clamped |= (drive - d).abs() > tol;
+    clamped |= (drive - d).abs() > ugv.speed * dt * LIMIT_TOL;
     (r, d, clamped)
 }

@@ -76,17 +76,21 @@ pub struct ExternalUgv {
     max_age: f64,
     track: Track,
     odom: OdomFrame,
-    /// The last tick judged, the pose taken for it, and how far it moved in that tick (m).
-    last: (u64, Pose, f64),
+    /// The last tick judged, the pose taken for it, and how far it moved and turned in that
+    /// tick (m, rad).
+    last: (u64, Pose, (f64, f64)),
     /// Whether the last tick judged was reported as too fast (one report per episode).
     in_episode: bool,
     judged_any: bool,
     counts: OdometryCounts,
     /// s: the stamp offset from the tick awaited of the last sample dropped as offset.
     offset_s: Option<f64>,
-    /// m: what the UGV agent's commands asked it to drive, and what it drove.
+    /// m: what the UGV agent's commands asked it to drive, and how far it drove along the
+    /// axis of each command (noise cancels out of that sum: it telescopes).
     promised_m: f64,
     driven_m: f64,
+    /// m, signed: the drive asked for the tick being judged.
+    asked_m: f64,
 }
 
 impl ExternalUgv {
@@ -104,13 +108,14 @@ impl ExternalUgv {
             max_age,
             track: Track::default(),
             odom: OdomFrame::new(start),
-            last: (0, start, 0.0),
+            last: (0, start, (0.0, 0.0)),
             in_episode: false,
             judged_any: false,
             counts: OdometryCounts::default(),
             offset_s: None,
             promised_m: 0.0,
             driven_m: 0.0,
+            asked_m: 0.0,
         }
     }
 
@@ -181,9 +186,11 @@ impl ExternalUgv {
         self.track.pose_at(self.at(tick), self.max_age).is_some()
     }
 
-    /// The UGV agent's command asked for `m` metres of driving this tick.
+    /// The UGV agent's command asked for `m` metres (signed: negative in reverse) of driving
+    /// this tick.
     pub fn promise(&mut self, m: f64) {
         self.promised_m += m.abs();
+        self.asked_m = m;
     }
 
     /// m the robot has driven short of what its commands asked (never negative).
@@ -202,14 +209,15 @@ impl ExternalUgv {
         self.track.forget_before(t);
         let first = !self.judged_any;
         self.judged_any = true;
-        let (_, prev, prev_moved) = self.last;
+        let (_, prev, prev_motion) = self.last;
         let moved = (pose.position - prev.position).norm();
         let turned = normalize_angle(pose.heading - prev.heading).abs();
-        self.last = (tick, pose, moved);
+        self.last = (tick, pose, (moved, turned));
         if !first {
-            self.driven_m += moved;
+            let along = (pose.position - prev.position).dot(&prev.forward());
+            self.driven_m += along * std::mem::take(&mut self.asked_m).signum();
         }
-        let (reach, turn) = self.limits_for(first, still, prev_moved);
+        let (reach, turn) = self.limits_for(first, still, prev_motion);
         let at = t;
         if moved <= reach + LIMIT_TOL && turned <= turn + LIMIT_TOL {
             self.in_episode = false;
@@ -244,23 +252,14 @@ impl ExternalUgv {
         )
     }
 
-    /// (m, rad) the robot may move and turn in one tick: its limits plus twice the declared
-    /// pose noise (both poses may stray); still, only what braking from the last tick's motion
-    /// at the declared acceleration covers.
-    fn limits_for(&self, first: bool, still: bool, prev_moved: f64) -> (f64, f64) {
-        let noise = 2.0 * self.limits.noise_m();
-        let dt = self.dt;
+    /// (m, rad) the robot may move and turn in one tick ([`UgvParams::tick_allowance`]); the
+    /// first pose, within the rendezvous radius of the start and a tick of turning.
+    fn limits_for(&self, first: bool, still: bool, prev: (f64, f64)) -> (f64, f64) {
         if first {
-            return (self.radius + noise, self.limits.turn_rate * dt);
+            let noise = 2.0 * self.limits.noise_m();
+            return (self.radius + noise, self.limits.turn_rate * self.dt);
         }
-        if still {
-            let coast = self
-                .limits
-                .accel
-                .map_or(0.0, |a| (prev_moved - a * dt * dt).max(0.0));
-            return (coast + noise, 0.0);
-        }
-        (self.limits.speed * dt + noise, self.limits.turn_rate * dt)
+        self.limits.tick_allowance(self.dt, still, prev)
     }
 
     fn silent(&self, tick: u64) -> UgvFault {
@@ -399,12 +398,13 @@ mod tests {
         let p = ahead(&r, r.limits.speed * r.dt + 0.03);
         r.odometry(0.1, Frame::Map, p, (0.0, 0.0));
         assert_eq!(r.judge(1, false), Judged::Pose(p));
-        // Held still, it may coast what braking at 0.5 m/s² leaves of the last tick's motion.
-        let coast = r.last.2 - 0.5 * 0.01;
+        // Held still, it may coast as far as a tick at full speed (measured with noise), but
+        // no farther.
+        let coast = r.limits.speed * r.dt + 0.03;
         let p = ahead(&r, coast);
         r.odometry(0.2, Frame::Map, p, (0.0, 0.0));
         assert_eq!(r.judge(2, true), Judged::Pose(p));
-        let p = ahead(&r, coast + 0.05);
+        let p = ahead(&r, r.last.2.0 + 0.09);
         r.odometry(0.3, Frame::Map, p, (0.0, 0.0));
         assert!(matches!(r.judge(3, true), Judged::Reported(..)));
     }
