@@ -458,7 +458,9 @@ impl ClockFeed {
 
     /// Samples dropped: undecodable, or earlier than one already heard.
     pub fn dropped(&self) -> u64 {
-        self.inner.dropped.load(std::sync::atomic::Ordering::Relaxed)
+        self.inner
+            .dropped
+            .load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Waits for the next clock sample, at most `wall`.

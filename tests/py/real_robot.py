@@ -19,13 +19,12 @@ import argparse
 import json
 import math
 import random
-import struct
 import threading
 import time
 
 import numpy as np
-import zenoh
-from rosbags.typesys import Stores, get_typestore
+
+import rmw_node
 
 ap = argparse.ArgumentParser()
 ap.add_argument("port")
@@ -48,36 +47,11 @@ ap.add_argument("--timeout", type=float, default=240.0)
 a = ap.parse_args()
 rng = random.Random(a.seed)
 
-store = get_typestore(Stores.ROS2_JAZZY)
-T = store.types
-TWIST, ODOM, CLOCK = "geometry_msgs/msg/Twist", "nav_msgs/msg/Odometry", "rosgraph_msgs/msg/Clock"
-
-conf = zenoh.Config()
-conf.insert_json5("mode", '"router"')
-conf.insert_json5("listen/endpoints", json.dumps([f"tcp/127.0.0.1:{a.port}"]))
-conf.insert_json5("scouting/multicast/enabled", "false")
-session = zenoh.open(conf)
-zid = str(session.info.zid())
-
-
-def dds(name):
-    pkg, _, n = name.split("/")
-    return f"{pkg}::msg::dds_::{n}_"
-
-
-def key(topic, ty):
-    return f"{a.domain}/{topic}/{dds(ty)}/{store.hash_rihs01(ty)}"
-
-
-QOS = "2:2:,:,:,:,,"
-lv = session.liveliness()
-tokens = [lv.declare_token(f"@ros2_lv/{a.domain}/{zid}/0/0/NN/%/%/real_ugv"),
-          lv.declare_token(f"@ros2_lv/{a.domain}/{zid}/0/1/MP/%/%/real_ugv/%tether%ugv%odom/{dds(ODOM)}/{store.hash_rihs01(ODOM)}/{QOS}"),
-          lv.declare_token(f"@ros2_lv/{a.domain}/{zid}/0/2/MS/%/%/real_ugv/%tether%ugv%cmd_vel/{dds(TWIST)}/{store.hash_rihs01(TWIST)}/{QOS}")]
-odom_pub = session.declare_publisher(key("tether/ugv/odom", ODOM))
-clock_pub = session.declare_publisher(key("clock", CLOCK)) if a.kind == "gazebo" else None
-gid = bytes(range(16))
-seqs = {"odom": 0, "clock": 0}
+node = rmw_node.Node(a.port, a.domain, "real_ugv")
+store, T = rmw_node.store, rmw_node.T
+TWIST, ODOM, CLOCK = rmw_node.TWIST, rmw_node.ODOM, rmw_node.CLOCK
+odom_pub = node.publisher("tether/ugv/odom", ODOM)
+clock_pub = node.publisher("clock", CLOCK) if a.kind == "gazebo" else None
 
 
 class Body:
@@ -164,11 +138,6 @@ def odometry(stamp, frame, x, y, th):
     return bytes(store.serialize_cdr(msg, ODOM))
 
 
-def put(pub, name, payload):
-    seqs[name] += 1
-    pub.put(payload, attachment=struct.pack("<qqB", seqs[name], time.time_ns(), 16) + gid)
-
-
 def publish_pose(stamp, mission_key):
     """Odometry of the body as it is at `stamp` of the robot's clock."""
     x, y, th = body.seen()
@@ -176,14 +145,14 @@ def publish_pose(stamp, mission_key):
     report["max_speed"] = max(report["max_speed"], abs(body.v))
     if a.kind == "driver":
         x, y, th = to_map_of_odom(x, y, th)
-        put(odom_pub, "odom", odometry(stamp, "odom", x, y, th))
+        node.put(odom_pub, odometry(stamp, "odom", x, y, th))
     else:
-        put(odom_pub, "odom", odometry(stamp, "map", x, y, th))
+        node.put(odom_pub, odometry(stamp, "map", x, y, th))
     report["odometry"] += 1
 
 
 def check_key(k, ty):
-    if k.split("/")[-1] != store.hash_rihs01(ty) and ty not in report["bad_hash"]:
+    if not rmw_node.hash_ok(k, ty) and ty not in report["bad_hash"]:
         report["bad_hash"].append(ty)
 
 
@@ -243,7 +212,7 @@ def time_master():
         sim = a.t0 + (time.monotonic() - start) * a.rtf
         sec = int(sim)
         with lock:
-            put(clock_pub, "clock", bytes(store.serialize_cdr(
+            node.put(clock_pub, bytes(store.serialize_cdr(
                 T[CLOCK](clock=T["builtin_interfaces/msg/Time"](sec=sec, nanosec=int((sim - sec) * 1e9))), CLOCK)))
             report["clocks_sent"] += 1
             body.advance(sim)
@@ -253,9 +222,9 @@ def time_master():
         time.sleep(0.001)
 
 
-subs = [session.declare_subscriber(f"{a.domain}/tether/ugv/cmd_vel/**", on_twist),
-        session.declare_subscriber(f"{a.domain}/clock/**", on_clock),
-        session.declare_subscriber(f"{a.domain}/tether/events/**", on_event)]
+subs = [node.subscribe("tether/ugv/cmd_vel", on_twist),
+        node.subscribe("clock", on_clock),
+        node.subscribe("tether/events", on_event)]
 loop = {"driver": wall_driver, "gazebo": time_master}.get(a.kind)
 if loop:
     threading.Thread(target=loop, daemon=True).start()
@@ -265,4 +234,4 @@ time.sleep(0.3)
 with lock:
     report["driven"] = body.driven
     print(json.dumps(report), flush=True)
-session.close()
+node.session.close()

@@ -14,14 +14,13 @@ Prints "ready" once listening, and one JSON report after the mission's end.
 """
 import json
 import math
-import struct
 import sys
 import threading
 import time
 
 import numpy as np
-import zenoh
-from rosbags.typesys import Stores, get_typestore
+
+import rmw_node
 
 port, domain = sys.argv[1], sys.argv[2]
 x, y, th = (float(v) for v in sys.argv[3:6])
@@ -29,38 +28,11 @@ speed, turn_rate = float(sys.argv[6]), float(sys.argv[7])
 fault = sys.argv[8] if len(sys.argv) > 8 else ""
 fault_kind, _, fault_arg = fault.partition("@")
 
-store = get_typestore(Stores.ROS2_JAZZY)
-T = store.types
-TWIST, ODOM, CLOCK = "geometry_msgs/msg/Twist", "nav_msgs/msg/Odometry", "rosgraph_msgs/msg/Clock"
-
-conf = zenoh.Config()
-conf.insert_json5("mode", '"router"')
-conf.insert_json5("listen/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
-conf.insert_json5("scouting/multicast/enabled", "false")
-session = zenoh.open(conf)
-zid = str(session.info.zid())
-
-
-def dds(name):
-    pkg, _, n = name.split("/")
-    return f"{pkg}::msg::dds_::{n}_"
-
-
-def key(topic, ty):
-    return f"{domain}/{topic}/{dds(ty)}/{store.hash_rihs01(ty)}"
-
-
-QOS = "2:2:,:,:,:,,"
-odom_key = key("tether/ugv/odom", ODOM)
-tokens = [
-    session.liveliness().declare_token(f"@ros2_lv/{domain}/{zid}/0/0/NN/%/%/kinematic_ugv"),
-    session.liveliness().declare_token(
-        f"@ros2_lv/{domain}/{zid}/0/1/MP/%/%/kinematic_ugv/%tether%ugv%odom/{dds(ODOM)}/{store.hash_rihs01(ODOM)}/{QOS}"),
-    session.liveliness().declare_token(
-        f"@ros2_lv/{domain}/{zid}/0/2/MS/%/%/kinematic_ugv/%tether%ugv%cmd_vel/{dds(TWIST)}/{store.hash_rihs01(TWIST)}/{QOS}"),
-]
-pub = session.declare_publisher(odom_key)
-gid = bytes(range(16))
+node = rmw_node.Node(port, domain, "kinematic_ugv")
+store, T = rmw_node.store, rmw_node.T
+TWIST, ODOM, CLOCK = rmw_node.TWIST, rmw_node.ODOM, rmw_node.CLOCK
+pub = node.publisher("tether/ugv/odom", ODOM)
+session = node.session
 
 lock = threading.Lock()
 ended = threading.Event()
@@ -70,7 +42,7 @@ report = {"twists": 0, "late_twists": 0, "clocks": 0, "odometry": 0, "repeats": 
 
 
 def check_key(k, ty):
-    if k.split("/")[-1] != store.hash_rihs01(ty) and ty not in report["bad_hash"]:
+    if not rmw_node.hash_ok(k, ty) and ty not in report["bad_hash"]:
         report["bad_hash"].append(ty)
 
 
@@ -93,9 +65,7 @@ def odometry(sec, nanosec):
 
 
 def publish(payload):
-    state["seq"] += 1
-    att = struct.pack("<qqB", state["seq"], time.time_ns(), 16) + gid
-    pub.put(payload, attachment=att)
+    node.put(pub, payload)
     report["odometry"] += 1
 
 
@@ -164,9 +134,9 @@ def on_event(s):
 
 
 subs = [
-    session.declare_subscriber(f"{domain}/tether/ugv/cmd_vel/**", on_twist),
-    session.declare_subscriber(f"{domain}/clock/**", on_clock),
-    session.declare_subscriber(f"{domain}/tether/events/**", on_event),
+    node.subscribe("tether/ugv/cmd_vel", on_twist),
+    node.subscribe("clock", on_clock),
+    node.subscribe("tether/events", on_event),
 ]
 print("ready", flush=True)
 ended.wait(timeout=120)

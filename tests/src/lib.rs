@@ -1,6 +1,8 @@
 //! Helpers shared by the end-to-end tests: where the CLI and the reference material are, and
 //! how to run the CLI as a user would.
 
+pub mod robots;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

@@ -6,15 +6,8 @@
 //! too fast is reported.
 
 use std::path::{Path, PathBuf};
+use tests::robots::{Flown, have_robot_python, kind};
 use tests::{out_dir, stderr, tether};
-
-fn have_robot_python() -> bool {
-    tests::python_has(
-        "rosbags, zenoh, numpy",
-        "TETHER_REQUIRE_ROS2PY",
-        "rosbags==0.11.9 eclipse-zenoh==1.10.2",
-    )
-}
 
 /// The paper's vehicles with two targets the UAV cannot reach on one tank: the UGV drives to
 /// two refuel sites and back (65.55 s of mission time in-process, one backtrack).
@@ -22,62 +15,22 @@ fn scenario(dir: &Path) -> PathBuf {
     tests::paper_with_targets(dir, "external.toml", "[[15.0, 35.0], [35.0, 35.0]]")
 }
 
-struct Flown {
-    code: Option<i32>,
-    stderr: String,
-    log: Vec<serde_json::Value>,
-    log_path: PathBuf,
-    robot: serde_json::Value,
-    summary: serde_json::Value,
-}
-
-/// Starts the robot (the router of the ROS 2 side, at the scenario's depot, facing 0) with
-/// `fault`, flies the mission in real time at rtf 5 through it, and collects both sides.
+/// Starts the kinematic robot (the router of the ROS 2 side, at the scenario's depot, facing
+/// 0) with `fault`, flies the mission in real time at rtf 5 through it, and collects both sides.
 fn fly(name: &str, fault: &str) -> Flown {
     let dir = out_dir!(name);
     let sc = scenario(&dir);
-    let log_path = dir.join("external.jsonl");
-    let port = tests::free_port();
-    let mut args: Vec<String> = [port.to_string(), "0".into()].into();
-    args.extend(["25", "25", "0", "1.0", "0.4"].map(String::from));
+    let mut robot = vec!["25", "25", "0", "1.0", "0.4"];
     if !fault.is_empty() {
-        args.push(fault.into());
+        robot.push(fault);
     }
-    let (py, out) = tests::python_ready("ugv_robot.py", &args);
-    let o = tether!(&[
-        "run",
-        sc.to_str().unwrap(),
-        "--mode",
-        "realtime",
-        "--rtf",
-        "5",
-        "--ugv",
-        "external",
-        "--ros-domain-id",
-        "0",
-        "--ros2-connect",
-        &format!("tcp/127.0.0.1:{port}"),
-        "--events",
-        log_path.to_str().unwrap(),
-    ]);
-    let robot = tests::python_report(py, out);
-    let text = std::fs::read_to_string(&log_path).unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
-    Flown {
-        code: o.status.code(),
-        stderr: stderr(&o),
-        log: text
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect(),
-        log_path,
-        robot,
-        summary: serde_json::from_str(stdout.lines().last().unwrap_or("{}")).unwrap(),
-    }
-}
-
-fn kind<'a>(log: &'a [serde_json::Value], k: &str) -> Vec<&'a serde_json::Value> {
-    log.iter().filter(|l| l["kind"] == k).collect()
+    tests::robots::fly(
+        tests::bin!(),
+        &dir,
+        &sc,
+        ("ugv_robot.py", &robot),
+        &["--rtf", "5"],
+    )
 }
 
 fn check(log: &Path) -> std::process::Output {
@@ -130,7 +83,7 @@ fn an_external_kinematic_ugv_completes_a_realtime_mission() {
 
 /// A mission the robot ended: exit 1, one `ugv_fault` of `fault` then `failsafe`, failed with
 /// the reason (on stderr too), and a log `tether check` passes. Returns the fault's line.
-fn assert_ended_by(f: &Flown, fault: &str) -> serde_json::Value {
+pub(crate) fn assert_ended_by(f: &Flown, fault: &str) -> serde_json::Value {
     assert_eq!(f.code, Some(1), "{}", f.stderr);
     let faults = kind(&f.log, "ugv_fault");
     assert_eq!(faults.len(), 1, "{faults:?}");
@@ -165,7 +118,9 @@ fn a_robot_that_falls_silent_ends_the_mission_failed_with_the_reason() {
     let f = fly("external_silent", "silent@20");
     let line = assert_ended_by(&f, "silent");
     let detail = line["detail"].as_str().unwrap();
-    assert!(detail.contains("stamped t = 20.000 s"), "{detail}");
+    // Its last answer was for t = 19.95 s: the ticks within --odom-max-age (0.1 s) of it are
+    // extrapolated, the first past it is silent.
+    assert!(detail.contains("for t = 20.100 s"), "{detail}");
 }
 
 #[test]

@@ -77,6 +77,8 @@ pub struct WorldDriver {
     settled: Option<u64>,
     /// `--ugv external`: the robot that is the UGV.
     robot: Option<ExternalUgv>,
+    /// Whether the spec was handed out ahead of the start.
+    announced: bool,
 }
 
 /// Ticks without a command after which an agent counts as silent.
@@ -158,6 +160,7 @@ impl WorldDriver {
             done: false,
             settled: None,
             robot: None,
+            announced: false,
         }
     }
 
@@ -170,10 +173,20 @@ impl WorldDriver {
         self.world.clock()
     }
 
-    /// Logs `mission_start` and hands out the spec. Call once, before the first tick.
+    /// Hands out the spec ahead of the start, when the start waits on something else (an
+    /// external clock, a robot's first pose): the agents get the mission and wait for their
+    /// first observation instead of timing out on the spec.
+    pub fn announce(&mut self) {
+        if !std::mem::replace(&mut self.announced, true) {
+            self.out
+                .push_back(WorldOut::Spec(Box::new(self.spec.clone())));
+        }
+    }
+
+    /// Logs `mission_start` and hands out the spec (unless announced). Call once, before the
+    /// first tick.
     pub fn start(&mut self, sink: &mut dyn EventSink) {
-        self.out
-            .push_back(WorldOut::Spec(Box::new(self.spec.clone())));
+        self.announce();
         self.world.start(protocol::VERSION, sink);
         // An external UGV's first odometry is its pose at t_0 (the shell awaited it).
         self.judge_robot(sink);
@@ -182,8 +195,7 @@ impl WorldDriver {
     /// Logs `mission_start`, then ends the mission failed for `reason`: it could not start
     /// (no clock to run on), and the log says so like any other end.
     pub fn start_failed(&mut self, reason: &str, sink: &mut dyn EventSink) {
-        self.out
-            .push_back(WorldOut::Spec(Box::new(self.spec.clone())));
+        self.announce();
         self.world.start(protocol::VERSION, sink);
         self.end(reason.to_string(), sink);
     }
@@ -511,7 +523,7 @@ impl WorldDriver {
         let (rotate, drive, _) =
             crate::physics::clamp_ugv(&self.spec.spec.ugv, c.rotate, c.drive, dt, None);
         if let Some(r) = &mut self.robot {
-            r.promise(drive);
+            r.promise(drive, rotate);
         }
         Some((drive / dt, rotate / dt))
     }
@@ -533,7 +545,7 @@ impl WorldDriver {
                 return true;
             }
         }
-        let behind = r.behind_m();
+        let behind = r.behind();
         if tick > 0
             && let Some(detail) = self.world.ugv_lag(behind, self.pending_site())
         {

@@ -473,6 +473,12 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     let feed = tee.ros2.as_ref().and_then(|r| r.clock_feed());
     let mut pace = MissionClock::new(args.ros2.clock, args.rtf, realtime, feed);
     let mut robot = crate::robot_io::RobotIo::new(&args.ros2.odom_frame);
+    if args.ros2.external_ugv() || pace.kind() != protocol::ros2_bus::ClockKind::Tether {
+        driver.announce();
+        if let Err(code) = io.flush(&mut driver).await {
+            return code;
+        }
+    }
     if let Err(code) = start(args, &mut driver, &mut pace, &mut robot, &mut tee).await {
         return code;
     }
@@ -481,9 +487,12 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     }
     if realtime {
         // `tether run` times scripted process faults (--kill, --restart) from this line.
+        let rtf = match pace.kind() {
+            protocol::ros2_bus::ClockKind::External => "set by /clock".to_string(),
+            _ => args.rtf.to_string(),
+        };
         protocol::say!(
-            "{MISSION_STARTED} (rtf {}, clock {})",
-            args.rtf,
+            "{MISSION_STARTED} (rtf {rtf}, clock {})",
             args.ros2.clock.as_str()
         );
     }

@@ -294,7 +294,10 @@ mod tests {
         assert_eq!(decode_clock(&[0; 3]), Err(ClockError::Size(3)));
         let mut b = crate::ros2::clock(1.0);
         b[8..12].copy_from_slice(&2_000_000_000u32.to_le_bytes());
-        assert_eq!(decode_clock(&b), Err(ClockError::Nanoseconds(2_000_000_000)));
+        assert_eq!(
+            decode_clock(&b),
+            Err(ClockError::Nanoseconds(2_000_000_000))
+        );
     }
 
     #[test]

@@ -91,6 +91,10 @@ pub struct ExternalUgv {
     driven_m: f64,
     /// m, signed: the drive asked for the tick being judged.
     asked_m: f64,
+    /// rad: likewise, what the commands asked it to turn and how far it turned their way.
+    promised_rad: f64,
+    turned_rad: f64,
+    asked_rad: f64,
 }
 
 impl ExternalUgv {
@@ -116,6 +120,9 @@ impl ExternalUgv {
             promised_m: 0.0,
             driven_m: 0.0,
             asked_m: 0.0,
+            promised_rad: 0.0,
+            turned_rad: 0.0,
+            asked_rad: 0.0,
         }
     }
 
@@ -161,7 +168,7 @@ impl ExternalUgv {
         self.counts.received += 1;
         let pose = match frame {
             Frame::Map => pose,
-            Frame::Odom => self.odom.to_map(pose),
+            Frame::Odom => self.odom.put_on_map(pose),
         };
         self.track.insert(Sample {
             t: stamp,
@@ -187,15 +194,21 @@ impl ExternalUgv {
     }
 
     /// The UGV agent's command asked for `m` metres (signed: negative in reverse) of driving
-    /// this tick.
-    pub fn promise(&mut self, m: f64) {
+    /// and `rad` of turning (counter-clockwise) this tick.
+    pub fn promise(&mut self, m: f64, rad: f64) {
         self.promised_m += m.abs();
         self.asked_m = m;
+        self.promised_rad += rad.abs();
+        self.asked_rad = rad;
     }
 
-    /// m the robot has driven short of what its commands asked (never negative).
-    pub fn behind_m(&self) -> f64 {
-        (self.promised_m - self.driven_m).max(0.0)
+    /// (m, rad) the robot has driven and turned short of what its commands asked (never
+    /// negative).
+    pub fn behind(&self) -> (f64, f64) {
+        (
+            (self.promised_m - self.driven_m).max(0.0),
+            (self.promised_rad - self.turned_rad).max(0.0),
+        )
     }
 
     /// The pose for tick `tick`; `still` when the UGV was to stand still since the last one
@@ -216,6 +229,8 @@ impl ExternalUgv {
         if !first {
             let along = (pose.position - prev.position).dot(&prev.forward());
             self.driven_m += along * std::mem::take(&mut self.asked_m).signum();
+            let turn = normalize_angle(pose.heading - prev.heading);
+            self.turned_rad += turn * std::mem::take(&mut self.asked_rad).signum();
         }
         let (reach, turn) = self.limits_for(first, still, prev_motion);
         let at = t;

@@ -37,7 +37,8 @@ impl Sample {
             2.0 * v * half.sin() / w
         };
         let th = self.pose.heading;
-        let p = self.pose.position + nalgebra::Vector2::new((th + half).cos(), (th + half).sin()) * chord;
+        let p = self.pose.position
+            + nalgebra::Vector2::new((th + half).cos(), (th + half).sin()) * chord;
         Pose::new(p, normalize_angle(th + w * dt))
     }
 }
@@ -130,7 +131,7 @@ impl OdomFrame {
     }
 
     /// `pose` (in the odometry frame) on the scenario's axes; the first one fixes the frame.
-    pub fn to_map(&mut self, pose: Pose) -> Pose {
+    pub fn put_on_map(&mut self, pose: Pose) -> Pose {
         let o = *self.origin.get_or_insert(pose);
         let turn = normalize_angle(self.depot.heading - o.heading);
         let rel = Rotation2::new(turn) * (pose.position - o.position);
@@ -198,10 +199,16 @@ mod tests {
     fn the_odom_frame_starts_at_the_depot_facing_the_scenario() {
         let mut f = OdomFrame::new(Pose::new(Point2::new(25.0, 25.0), 0.0));
         let start = Pose::new(Point2::new(3.0, 4.0), std::f64::consts::FRAC_PI_2);
-        assert!((f.to_map(start).position - Point2::new(25.0, 25.0)).norm() < 1e-12);
+        assert!((f.put_on_map(start).position - Point2::new(25.0, 25.0)).norm() < 1e-12);
         // One metre ahead in the robot's frame is one metre along the scenario's heading.
-        let p = f.to_map(Pose::new(Point2::new(3.0, 5.0), std::f64::consts::FRAC_PI_2));
-        assert!((p.position - Point2::new(26.0, 25.0)).norm() < 1e-12, "{p:?}");
+        let p = f.put_on_map(Pose::new(
+            Point2::new(3.0, 5.0),
+            std::f64::consts::FRAC_PI_2,
+        ));
+        assert!(
+            (p.position - Point2::new(26.0, 25.0)).norm() < 1e-12,
+            "{p:?}"
+        );
         assert!(p.heading.abs() < 1e-12);
     }
 }
