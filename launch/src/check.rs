@@ -10,7 +10,7 @@ use crate::exit::{CliError, EXIT_FAILURE, EXIT_OK, read_input};
 use crate::trace::parse_log;
 use nalgebra::Point2;
 use planner_core::AbandonRule;
-use planner_core::{Pose, UgvParams, normalize_angle, ugv_time_to_go};
+use planner_core::{Pose, UgvParams, normalize_angle, ugv_time_moving};
 use protocol::{Event, LogLine, MissionStatus, UavMode};
 use std::collections::BTreeMap;
 
@@ -812,7 +812,11 @@ impl Walk {
             r.flag(Rule::InvariantUav, format!("t={t}: the site is {path:.4} m away along the segment, the fuel reaches {reach:.4} m"));
         }
         let endurance = (u.fuel - s.reserve) / s.burn();
-        let ugv_time = ugv_time_to_go(&s.ugv, g, site);
+        // Its speed over the last tick, along its axis (a declared acceleration counts it).
+        let speed = self
+            .prev_ugv
+            .map_or(0.0, |p| (g.position - p.position).dot(&p.forward()) / s.dt);
+        let ugv_time = ugv_time_moving(&s.ugv, g, (speed, s.dt), site);
         if ugv_time > endurance + TOL && (g.position - site).norm() > s.radius {
             r.flag(Rule::InvariantUgv, format!("t={t}: the UGV needs {ugv_time:.4} s to the site, the UAV's endurance is {endurance:.4} s"));
         }

@@ -43,7 +43,7 @@ pub use segment::{
     segment_to, segment_tour, segment_tour_budgeted, segment_tour_limited, tsp_order,
 };
 pub use tick_grid::ticks_covering;
-pub use ugv_time::{UgvMotion, ugv_motion, ugv_time_to_go};
+pub use ugv_time::{STEER_ON_RAD, UgvMotion, ugv_motion, ugv_time_moving, ugv_time_to_go};
 pub use validate::{PlanViolation, validate_plan};
 
 /// Re-exported so users of the crate name the same point type.

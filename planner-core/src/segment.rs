@@ -65,10 +65,15 @@ pub enum PlanError {
         "the online planner's first take-off finds no refuel site ({reason}): both vehicles must \
          reach it within one tank by their worst-case bounds, and the UGV's counts the radio's \
          max_delay ({max_delay:.2} s) for the site to reach it and again for the age of its \
-         report; lower comms.max_delay or sim.dt, or raise ugv.speed, ugv.turn_rate or \
-         uav.fuel_capacity"
+         report{ramp}; lower comms.max_delay or sim.dt, or raise ugv.speed, ugv.turn_rate, \
+         ugv.accel or uav.fuel_capacity"
     )]
-    NoFirstSite { reason: String, max_delay: f64 },
+    NoFirstSite {
+        reason: String,
+        max_delay: f64,
+        /// ", and speeding up and braking at ugv.accel (N s a drive)" when declared, else "".
+        ramp: String,
+    },
     #[error(
         "the tour is {length:.4e} m long and refuel sites must be considered every {spacing:.4e} m \
          (1/64 of the smaller of the UAV's range, {range:.4e} m, and the UGV's reach in one \

@@ -86,7 +86,8 @@ impl<'a> TakeOff<'a> {
         let starts = if held { &around[..] } else { &around[..1] };
         starts.iter().all(|&p| {
             let at = Pose::new(p, heading);
-            let worst = ugv_worst_time_to_site(self.params, at, self.age_s, to);
+            // At a take-off the UGV stands under the UAV: at rest.
+            let worst = ugv_worst_time_to_site(self.params, (at, 0.0), self.age_s, to);
             self.late + self.ticks.covering(worst + tilt) <= self.budget
         })
     }

@@ -404,6 +404,7 @@ mod tests {
         let status = UgvStatus {
             tick: 3,
             pose: Pose::new(Point2::new(1.0, 2.0), 0.5),
+            speed: 0.25,
             site_seq: 2,
             goal: Some(Point2::new(3.0, 4.0)),
         };

@@ -56,6 +56,8 @@ pub struct UgvStatus {
     /// The tick whose pose this is.
     pub tick: u64,
     pub pose: Pose,
+    /// m/s, signed: the speed it was commanded over the tick before this pose (0 at rest).
+    pub speed: f64,
     /// Sequence number of the site it is driving to (0: none yet).
     pub site_seq: u64,
     /// m, the site it is driving to (or waiting at), if it has heard of one.

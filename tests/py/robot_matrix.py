@@ -63,7 +63,7 @@ def fly(dir_, sc, robot, rtf):
     if robot != "gazebo":
         run += ["--rtf", str(rtf)]
     o = subprocess.run(run, capture_output=True, text=True)
-    py.wait(timeout=60)
+    py.communicate(timeout=60)  # its report (a large JSON) must be read for it to exit
     check = subprocess.run([TETHER, "check", log], capture_output=True, text=True)
     lines = [json.loads(l) for l in open(log)] if os.path.exists(log) else []
     return o.returncode, last_json(o.stdout), lines, check.returncode == 0

@@ -3,7 +3,8 @@
 //! tick lengths, with and without a fuel reserve. Every mission's log passes `tether check`'s
 //! rules and no mission runs dry — also when the radio is late, lossy, doubling and reordering,
 //! as long as the faults stay within the declared bound the planner plans with — and the same
-//! for every policy that replans (reserve, clairvoyant, tether), with priors right or wrong.
+//! for every policy that replans (reserve, clairvoyant, tether), with priors right or wrong, and
+//! with a UGV that speeds up and brakes at a declared acceleration.
 
 use launch::check::check_events;
 use launch::engine::run_mission;
@@ -93,11 +94,12 @@ fn fly(case: &Case) -> Result<(), TestCaseError> {
     let mut sink = VecSink::default();
     let summary = match run_mission(&case.0, &mut sink) {
         Ok(s) => s,
-        // Phase 1 can refuse a mission whose UGV cannot turn within one endurance; that is an
-        // input error reported as such, not a flight.
+        // Phase 1 can refuse a mission whose UGV cannot turn within one endurance (or, slow to
+        // speed up, reach any first site); that is an input error reported as such, not a flight.
         Err(
             planner_core::PlanError::Infeasible { .. }
-            | planner_core::PlanError::TooSlowToTurn { .. },
+            | planner_core::PlanError::TooSlowToTurn { .. }
+            | planner_core::PlanError::NoFirstSite { .. },
         ) => {
             return Err(TestCaseError::reject(
                 "the UGV cannot turn within an endurance",
@@ -241,6 +243,28 @@ proptest! {
 
     #[test]
     fn every_replanning_policy_survives_faults_within_the_bound(case in with_policy(faulty())) {
+        fly(&case)?;
+    }
+}
+
+/// A mission of `base` whose UGV speeds up and brakes at a declared `ugv.accel`, flown by any
+/// policy: the planner's bounds count the ramps, the controller keeps within them, and no
+/// mission runs dry. The ramp (`speed / accel`) is drawn from 0.5 % to a quarter of the UAV's
+/// endurance, as real robots have it (a Scout 2.0 at 1 m/s and 0.5 m/s² ramps in 2 s of the
+/// paper's 25 s); a longer one leaves missions the planner refuses or aborts, not flights.
+fn with_accel(base: impl Strategy<Value = Case>) -> impl Strategy<Value = Case> {
+    (base, 0.005..0.25f64).prop_map(|(Case(mut s), share)| {
+        let ramp = share * s.params.uav.endurance_s();
+        s.params.ugv.accel = Some(s.params.ugv.speed / ramp);
+        Case(s)
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 600, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0xACCE), ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_ugv_with_an_acceleration_bound_never_leaves_the_uav_dry(case in with_accel(prop_oneof![scenario(), with_policy(scenario())])) {
         fly(&case)?;
     }
 }

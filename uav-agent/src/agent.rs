@@ -63,6 +63,7 @@ impl UavAgent {
         self.planner.observe_ugv(UgvReport {
             tick: status.tick,
             pose: status.pose,
+            speed: status.speed,
             site_seq: status.site_seq,
             goal: status.goal,
         });

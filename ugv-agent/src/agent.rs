@@ -39,6 +39,7 @@ impl UgvAgent {
 
     /// One tick: the motion to apply and the status to send to the UAV.
     pub fn step(&mut self, obs: &UgvObservation) -> (UgvCommand, UgvStatus) {
+        let speed_before = self.speed;
         let (rotate, drive) = match (self.site, obs.uav_landed) {
             (Some(s), false) => {
                 controller::drive_tick(&self.ugv, obs.pose, s.site, self.dt, self.speed)
@@ -55,6 +56,7 @@ impl UgvAgent {
             UgvStatus {
                 tick: obs.tick,
                 pose: obs.pose,
+                speed: speed_before,
                 site_seq: self.site.map_or(0, |s| s.seq),
                 goal: self.goal(),
             },

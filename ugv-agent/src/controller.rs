@@ -12,7 +12,7 @@
 //! only at rest, and steers gently on the move.
 
 use nalgebra::Point2;
-use planner_core::{Pose, UgvParams, ugv_motion};
+use planner_core::{Pose, STEER_ON_RAD, UgvParams, ugv_motion};
 
 /// m: closer than this the UGV is at its goal.
 pub const AT_GOAL_M: f64 = 1e-9;
@@ -47,9 +47,6 @@ pub fn drive_tick(
 fn braking_speed(distance: f64, accel: f64, dt: f64) -> f64 {
     accel * ((dt * dt / 4.0 + 2.0 * distance / accel).sqrt() - dt / 2.0)
 }
-
-/// rad: a heading error under which a moving UGV steers on rather than stopping to turn.
-const STEER_ON_RAD: f64 = 0.15;
 
 /// s: the time constant of steering on the move. Slower than a tick, so that a robot whose
 /// turn lags its command (a few tenths of a second) does not oscillate about the bearing.

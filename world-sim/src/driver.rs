@@ -545,9 +545,9 @@ impl WorldDriver {
                 return true;
             }
         }
-        let behind = r.behind();
+        let (behind, speed) = (r.behind(), r.speed());
         if tick > 0
-            && let Some(detail) = self.world.ugv_lag(behind, self.pending_site())
+            && let Some(detail) = self.world.ugv_lag(behind, speed, self.pending_site())
         {
             let kind = protocol::events::UgvFaultKind::Lag;
             self.robot_fatal(crate::robot::UgvFault { kind, detail }, sink);

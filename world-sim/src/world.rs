@@ -154,8 +154,14 @@ impl World {
     /// in for the end of this tick it needs longer to reach the site (`pending`, published this
     /// tick, or the last one) than the UAV's fuel above its reserve lasts after the tick. That
     /// is the invariant `tether check` holds every tick to, so the UAV is landed before it
-    /// breaks; `behind` (m and rad short of what its commands asked) names the lag.
-    pub fn ugv_lag(&self, behind: (f64, f64), pending: Option<Point2<f64>>) -> Option<String> {
+    /// breaks (with the robot's `speed`, m/s, counted as there); `behind` (m and rad short of
+    /// what its commands asked) names the lag.
+    pub fn ugv_lag(
+        &self,
+        behind: (f64, f64),
+        speed: f64,
+        pending: Option<Point2<f64>>,
+    ) -> Option<String> {
         let (pose, _) = self.ugv_next.as_ref()?;
         let site = pending.or(self.site)?;
         let p = &self.params;
@@ -164,7 +170,7 @@ impl World {
         }
         let burn = p.uav.burn_rate();
         let endurance = (self.uav.fuel - burn * self.clock.dt - p.uav.reserve) / burn;
-        let need = planner_core::ugv_time_to_go(&p.ugv, *pose, site);
+        let need = planner_core::ugv_time_moving(&p.ugv, *pose, (speed, self.clock.dt), site);
         (need > endurance).then(|| {
             format!(
                 "at t = {:.3} s the UGV at ({:.2}, {:.2}) needs {need:.2} s to the site ({:.2}, {:.2}) and the UAV's fuel lasts {endurance:.2} s: the robot is {:.2} m and {:.2} rad behind what its commands asked",

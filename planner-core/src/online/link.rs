@@ -42,6 +42,7 @@ impl LinkMonitor {
             ugv: UgvReport {
                 tick: 0,
                 pose: Pose::new(params.depot, params.ugv.heading),
+                speed: 0.0,
                 site_seq: 0,
                 goal: None,
             },

@@ -108,6 +108,12 @@ pub fn check_first_take_off(
         Some(reason) => Err(crate::segment::PlanError::NoFirstSite {
             reason,
             max_delay: params.comms.max_delay,
+            ramp: params.ugv.accel.map_or(String::new(), |_| {
+                format!(
+                    ", and speeding up and braking at ugv.accel ({:.2} s a drive)",
+                    params.ugv.ramp_s()
+                )
+            }),
         }),
         None => Ok(()),
     }
@@ -222,6 +228,8 @@ pub struct UavView {
 pub struct UgvReport {
     pub tick: u64,
     pub pose: Pose,
+    /// m/s, signed: the speed it moved at over the tick before the report (0 at rest).
+    pub speed: f64,
     /// Sequence number of the latest site it had heard of (0: none): the acknowledgement.
     pub site_seq: u64,
     /// m, that site, if any.
@@ -410,8 +418,12 @@ impl OnlinePlanner {
     fn ugv_ticks(&self, site: Point2<f64>, act_tick: u64) -> i64 {
         let ugv = self.link.ugv();
         let age = act_tick.saturating_sub(ugv.tick) as f64 * self.ticks.dt;
-        self.ticks
-            .covering(ugv_worst_time_to_site(&self.params, ugv.pose, age, site))
+        self.ticks.covering(ugv_worst_time_to_site(
+            &self.params,
+            (ugv.pose, ugv.speed),
+            age,
+            site,
+        ))
     }
 
     /// Fly to the segment's next target or its site, land on the site, or process.

@@ -39,6 +39,7 @@ fn report(tick: u64, at: Point2<f64>, site_seq: u64, goal: Option<Point2<f64>>) 
     UgvReport {
         tick,
         pose: Pose::new(at, 0.0),
+        speed: 0.0,
         site_seq,
         goal,
     }

@@ -202,6 +202,11 @@ impl ExternalUgv {
         self.asked_rad = rad;
     }
 
+    /// m/s: the robot's forward speed at the last tick judged, by its own twist.
+    pub fn speed(&self) -> f64 {
+        self.track.speed_at(self.at(self.last.0))
+    }
+
     /// (m, rad) the robot has driven and turned short of what its commands asked (never
     /// negative).
     pub fn behind(&self) -> (f64, f64) {

@@ -82,6 +82,14 @@ impl Track {
         self.newest().is_some_and(|n| n >= t - SAME_S)
     }
 
+    /// m/s: the robot's own forward speed in the sample nearest `t` (0 without one).
+    pub fn speed_at(&self, t: f64) -> f64 {
+        self.samples
+            .iter()
+            .min_by(|x, y| (x.t - t).abs().total_cmp(&(y.t - t).abs()))
+            .map_or(0.0, |s| s.twist.0)
+    }
+
     /// The pose at `t`: interpolated between the samples either side (when one of them is
     /// within `max_age` s of `t`), else the nearest sample within `max_age` s extrapolated by its
     /// twist, else none.
