@@ -186,6 +186,7 @@ impl Spec {
             ugv: UgvParams {
                 accel: ugv.accel,
                 pose_noise: ugv.pose_noise,
+                lag: ugv.lag,
                 ..UgvParams::instant(ugv.speed, ugv.turn_rate, ugv.heading)
             },
             radius: *rendezvous_radius,
@@ -213,6 +214,8 @@ struct Walk {
     ugv: Option<Pose>,
     prev_uav: Option<UavState>,
     prev_ugv: Option<Pose>,
+    /// m/s: the speed the last `ugv` line logged (an external robot's), if it did.
+    ugv_speed: Option<f64>,
     site: Option<Point2<f64>>,
     segment: u32,
     /// Targets of the current segment still to be processed, in order.
@@ -319,6 +322,7 @@ impl Walk {
             ugv: None,
             prev_uav: None,
             prev_ugv: None,
+            ugv_speed: None,
             site: None,
             segment: 0,
             seg_targets: Vec::new(),
@@ -367,7 +371,13 @@ impl Walk {
                 };
                 self.uav_state(now, r)
             }
-            &Event::Ugv { x, y, heading } => {
+            &Event::Ugv {
+                x,
+                y,
+                heading,
+                speed,
+            } => {
+                self.ugv_speed = speed;
                 self.ugv_state(t, Pose::new(Point2::new(x, y), heading), r)
             }
             Event::Plan { segments } => {
@@ -812,10 +822,12 @@ impl Walk {
             r.flag(Rule::InvariantUav, format!("t={t}: the site is {path:.4} m away along the segment, the fuel reaches {reach:.4} m"));
         }
         let endurance = (u.fuel - s.reserve) / s.burn();
-        // Its speed over the last tick, along its axis (a declared acceleration counts it).
-        let speed = self
-            .prev_ugv
-            .map_or(0.0, |p| (g.position - p.position).dot(&p.forward()) / s.dt);
+        // Its speed (a declared acceleration counts it): an external robot's own, as logged;
+        // else over the last tick, along its axis.
+        let speed = self.ugv_speed.unwrap_or_else(|| {
+            self.prev_ugv
+                .map_or(0.0, |p| (g.position - p.position).dot(&p.forward()) / s.dt)
+        });
         let ugv_time = ugv_time_moving(&s.ugv, g, (speed, s.dt), site);
         if ugv_time > endurance + TOL && (g.position - site).norm() > s.radius {
             r.flag(Rule::InvariantUgv, format!("t={t}: the UGV needs {ugv_time:.4} s to the site, the UAV's endurance is {endurance:.4} s"));

@@ -149,7 +149,7 @@ impl Trace {
                     fuel: *fuel,
                     mode: *mode,
                 }),
-                Event::Ugv { x, y, heading } => tr.ugv.push(UgvSample {
+                Event::Ugv { x, y, heading, .. } => tr.ugv.push(UgvSample {
                     t,
                     x: *x,
                     y: *y,

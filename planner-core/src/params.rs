@@ -61,6 +61,10 @@ pub struct UgvParams {
     /// m, how far one odometry pose may stray from the truth (`ugv.pose_noise`); none: exact.
     #[serde(default)]
     pub pose_noise: Option<f64>,
+    /// s, how late the robot follows a change of its command (`ugv.lag`, its response time);
+    /// none: at once.
+    #[serde(default)]
+    pub lag: Option<f64>,
 }
 
 impl UgvParams {
@@ -72,14 +76,22 @@ impl UgvParams {
             heading,
             accel: None,
             pose_noise: None,
+            lag: None,
         }
     }
 
-    /// s a drive from rest to rest needs beyond `distance / speed`: speeding up to `speed` and
-    /// braking from it at `accel` cost `speed / accel` together (a drive too short to reach
-    /// `speed` costs less: 2 sqrt(d / accel) <= d / speed + speed / accel). 0 without `accel`.
+    /// s a turn and a drive from rest to rest need beyond `rotation / turn_rate + distance /
+    /// speed`: speeding up to `speed` and braking from it at `accel` cost `speed / accel`
+    /// together (a drive too short to reach `speed` costs less: 2 sqrt(d / accel) <= d / speed +
+    /// speed / accel), and a robot with a response `lag` starts the turn and the drive that
+    /// much late each. 0 without either.
     pub fn ramp_s(&self) -> f64 {
-        self.accel.map_or(0.0, |a| self.speed / a)
+        self.accel.map_or(0.0, |a| self.speed / a) + 2.0 * self.lag_s()
+    }
+
+    /// s the robot's response lag (0 when it follows its command at once).
+    pub fn lag_s(&self) -> f64 {
+        self.lag.unwrap_or(0.0)
     }
 
     /// m a pose may stray from the truth (0 when exact).

@@ -17,7 +17,9 @@
 //! no more than in `brake` more seconds of age; from rest it then needs the rotate-then-drive
 //! time plus `ramp = speed / accel` to speed up and brake again. So the bound is the one above
 //! at age `age + brake`, plus `brake + ramp`: a UGV reported at rest and acting at once needs
-//! exactly the ramped time-to-go.
+//! exactly the ramped time-to-go. A declared response lag (`ugv.lag`) adds to the age (the
+//! robot acts on the site that much later) and is in `ramp` twice (the turn and the drive
+//! start late).
 
 use crate::geometry::Pose;
 use crate::params::{MissionParams, UgvParams};
@@ -34,10 +36,11 @@ pub fn ugv_worst_time(
     site: Point2<f64>,
     near: f64,
 ) -> f64 {
-    let age = age.max(0.0);
+    // A robot with a response lag acts on the site that much later.
+    let age = age.max(0.0) + ugv.lag_s();
     let (brake, ramp) = match ugv.accel {
         Some(a) => ((speed.abs() + a * age).min(ugv.speed) / a, ugv.ramp_s()),
-        None => (0.0, 0.0),
+        None => (0.0, ugv.ramp_s()),
     };
     let age = age + brake;
     let r = ugv.speed * age;

@@ -100,6 +100,8 @@ pub fn ugv_time_moving(
         let turn = m.rotation.abs() / ugv.turn_rate;
         let d = m.distance + u * dt / 2.0;
         let over = u * u / (2.0 * a) - d;
+        // A robot with a response lag brakes that much late, whatever it does.
+        let turn = turn + ugv.lag_s();
         if over >= 0.0 {
             let back = (over / v + v / a).min(2.0 * (over / a).sqrt());
             return turn + u / a + back;
@@ -114,7 +116,7 @@ pub fn ugv_time_moving(
         pose.position + pose.forward() * (speed * speed.abs() / (2.0 * a)),
         pose.heading,
     );
-    speed.abs() / a + ugv_time_to_go(ugv, stopped, goal)
+    ugv.lag_s() + speed.abs() / a + ugv_time_to_go(ugv, stopped, goal)
 }
 
 #[cfg(test)]

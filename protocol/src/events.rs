@@ -82,6 +82,9 @@ pub struct UgvSpecLog {
     /// m, `ugv.pose_noise` when declared.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pose_noise: Option<f64>,
+    /// s, `ugv.lag` when declared.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lag: Option<f64>,
 }
 
 // `mission_start` is one line per log, so its size costs nothing where it matters (the
@@ -162,6 +165,10 @@ pub enum Event {
         x: f64,
         y: f64,
         heading: f64,
+        /// m/s, an external UGV's forward speed by its own odometry (`--ugv external` only):
+        /// what the world's lag failsafe and `tether check` count it as moving at.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        speed: Option<f64>,
     },
     ProcessingStart {
         target: usize,

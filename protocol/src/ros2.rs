@@ -482,7 +482,9 @@ impl Translator {
                 out.push((Topic::UavPose, pose_stamped(t, x, y, 0.0)));
                 out.push((Topic::UavFuel, float32(fuel as f32)));
             }
-            &E::Ugv { x, y, heading } => out.push((Topic::UgvPose, pose_stamped(t, x, y, heading))),
+            &E::Ugv { x, y, heading, .. } => {
+                out.push((Topic::UgvPose, pose_stamped(t, x, y, heading)))
+            }
             E::Plan { segments } => {
                 let mut points: Vec<[f64; 2]> = Vec::new();
                 for s in segments {

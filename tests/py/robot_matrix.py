@@ -30,7 +30,7 @@ def scenario(dir_, mission):
     if mission == "two":
         a, b = text.index("points = ["), text.index("]\n\n[processing]") + 2
         text = text[:a] + "points = [[15.0, 35.0], [35.0, 35.0]]" + text[b:] + "\n[comms]\nmax_delay = 0.5\n"
-    text = text.replace("[ugv]\n", "[ugv]\naccel = 0.5\npose_noise = 0.02\n", 1)
+    text = text.replace("[ugv]\n", "[ugv]\naccel = 0.5\npose_noise = 0.02\nlag = 0.3\n", 1)
     path = os.path.join(dir_, f"{mission}.toml")
     open(path, "w").write(text)
     return path

@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 use tests::robots::{Flown, have_robot_python, kind};
 use tests::{out_dir, stderr, tether};
 
-/// The robot's dynamics, as the scenario declares them (`ugv.accel`, `ugv.pose_noise`).
+/// The robot's dynamics, as the scenario declares them (`ugv.lag`, `ugv.accel`,
+/// `ugv.pose_noise`).
 const REAL: [&str; 6] = ["--lag", "0.3", "--accel", "0.5", "--noise", "0.02"];
 
 /// Flies `scenario` through real_robot.py of `kind` with `robot` options, `lagging` adding the
@@ -28,7 +29,11 @@ macro_rules! fly_real {
 /// `scenario` with the robot's acceleration and noise declared.
 fn declared(dir: &Path, base: &Path, name: &str) -> PathBuf {
     let text = std::fs::read_to_string(base).unwrap();
-    let text = text.replacen("[ugv]\n", "[ugv]\naccel = 0.5\npose_noise = 0.02\n", 1);
+    let text = text.replacen(
+        "[ugv]\n",
+        "[ugv]\naccel = 0.5\npose_noise = 0.02\nlag = 0.3\n",
+        1,
+    );
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
     path

@@ -535,19 +535,24 @@ impl WorldDriver {
             return false;
         };
         let tick = r.awaiting();
-        let still = tick > 0 && (self.world.ugv_held(self.uav_cmd.action) || !self.ugv_alive);
-        match r.judge(tick, still) {
+        let held = self.world.ugv_held(self.uav_cmd.action);
+        let still = tick > 0 && (held || !self.ugv_alive);
+        let judged = r.judge(tick, still);
+        let speed = r.speed();
+        match judged {
             Judged::Pose(p) | Judged::Repeated(p) if tick == 0 => self.world.set_ugv_pose(p),
-            Judged::Pose(p) | Judged::Repeated(p) => self.world.next_ugv_pose(p, None),
-            Judged::Reported(p, f) => self.world.next_ugv_pose(p, Some(f)),
+            Judged::Pose(p) | Judged::Repeated(p) => self.world.next_ugv_pose(p, speed, None),
+            Judged::Reported(p, f) => self.world.next_ugv_pose(p, speed, Some(f)),
             Judged::Fatal(f) => {
                 self.robot_fatal(f, sink);
                 return true;
             }
         }
-        let (behind, speed) = (r.behind(), r.speed());
+        // Not while the UAV lands on it or sits on it: it is at the rendezvous.
+        let behind = r.behind();
         if tick > 0
-            && let Some(detail) = self.world.ugv_lag(behind, speed, self.pending_site())
+            && !held
+            && let Some(detail) = self.world.ugv_lag(behind, self.pending_site())
         {
             let kind = protocol::events::UgvFaultKind::Lag;
             self.robot_fatal(crate::robot::UgvFault { kind, detail }, sink);

@@ -208,6 +208,7 @@ struct RawUgv {
     heading: Option<Spanned<f64>>,
     accel: Option<Spanned<f64>>,
     pose_noise: Option<Spanned<f64>>,
+    lag: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -414,6 +415,11 @@ impl Scenario {
                 .pose_noise
                 .as_ref()
                 .map(|n| cx.non_negative("ugv.pose_noise", n))
+                .transpose()?,
+            lag: g
+                .lag
+                .as_ref()
+                .map(|l| cx.non_negative("ugv.lag", l))
                 .transpose()?,
         };
 

@@ -92,6 +92,8 @@ pub struct World {
     ugv_next: Option<(Pose, Option<UgvFault>)>,
     /// The refuel site the UAV last published.
     site: Option<Point2<f64>>,
+    /// m/s: the external UGV's speed, by its odometry, at the pose handed in.
+    ugv_next_speed: f64,
 }
 
 impl World {
@@ -130,6 +132,7 @@ impl World {
             external_ugv: false,
             ugv_next: None,
             site: None,
+            ugv_next_speed: 0.0,
         }
     }
 
@@ -146,22 +149,19 @@ impl World {
 
     /// The external UGV's pose at the end of the tick about to be stepped, and a breach to
     /// log then (`too_fast`).
-    pub fn next_ugv_pose(&mut self, pose: Pose, report: Option<UgvFault>) {
+    pub fn next_ugv_pose(&mut self, pose: Pose, speed: f64, report: Option<UgvFault>) {
         self.ugv_next = Some((pose, report));
+        self.ugv_next_speed = speed;
     }
 
     /// Why an external UGV can no longer make its rendezvous, if it cannot: from the pose handed
     /// in for the end of this tick it needs longer to reach the site (`pending`, published this
     /// tick, or the last one) than the UAV's fuel above its reserve lasts after the tick. That
     /// is the invariant `tether check` holds every tick to, so the UAV is landed before it
-    /// breaks (with the robot's `speed`, m/s, counted as there); `behind` (m and rad short of
-    /// what its commands asked) names the lag.
-    pub fn ugv_lag(
-        &self,
-        behind: (f64, f64),
-        speed: f64,
-        pending: Option<Point2<f64>>,
-    ) -> Option<String> {
+    /// breaks (moving at the speed handed in with the pose); `behind` (m and rad short of what
+    /// its commands asked) names the lag.
+    pub fn ugv_lag(&self, behind: (f64, f64), pending: Option<Point2<f64>>) -> Option<String> {
+        let speed = self.ugv_next_speed;
         let (pose, _) = self.ugv_next.as_ref()?;
         let site = pending.or(self.site)?;
         let p = &self.params;
@@ -299,6 +299,7 @@ impl World {
                     heading: p.ugv.heading,
                     accel: p.ugv.accel,
                     pose_noise: p.ugv.pose_noise,
+                    lag: p.ugv.lag,
                 },
                 rendezvous_radius: p.rendezvous_radius,
                 on_abandon: p.on_abandon,
@@ -546,6 +547,7 @@ impl World {
         };
         self.counters.ugv_distance += (pose.position - self.ugv.pose.position).norm();
         self.ugv.pose = pose;
+        self.ugv.speed = self.ugv_next_speed;
         if let Some(f) = report {
             sink.emit(
                 self.clock.at(self.clock.tick + 1),
@@ -591,6 +593,7 @@ impl World {
                 x: self.ugv.pose.position.x,
                 y: self.ugv.pose.position.y,
                 heading: self.ugv.pose.heading,
+                speed: self.external_ugv.then_some(self.ugv.speed),
             },
         );
     }
