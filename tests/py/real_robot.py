@@ -22,8 +22,6 @@ import random
 import threading
 import time
 
-import numpy as np
-
 import rmw_node
 
 ap = argparse.ArgumentParser()
@@ -121,21 +119,7 @@ def odometry(stamp, frame, x, y, th):
     ns = int(round((stamp - sec) * 1e9))
     if ns >= 1_000_000_000:
         sec, ns = sec + 1, ns - 1_000_000_000
-    h = math.sin(th / 2.0), math.cos(th / 2.0)
-    M = T
-    msg = M[ODOM](
-        header=M["std_msgs/msg/Header"](stamp=M["builtin_interfaces/msg/Time"](sec=sec, nanosec=ns), frame_id=frame),
-        child_frame_id="base_link",
-        pose=M["geometry_msgs/msg/PoseWithCovariance"](
-            pose=M["geometry_msgs/msg/Pose"](
-                position=M["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
-                orientation=M["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=h[0], w=h[1])),
-            covariance=np.zeros(36, dtype=np.float64)),
-        twist=M["geometry_msgs/msg/TwistWithCovariance"](
-            twist=M[TWIST](linear=M["geometry_msgs/msg/Vector3"](x=body.v, y=0.0, z=0.0),
-                           angular=M["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=body.w)),
-            covariance=np.zeros(36, dtype=np.float64)))
-    return bytes(store.serialize_cdr(msg, ODOM))
+    return rmw_node.odometry(sec, ns, frame, (x, y, th), (body.v, body.w))
 
 
 def publish_pose(stamp, mission_key):

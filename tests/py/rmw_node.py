@@ -2,9 +2,11 @@
 in for rmw_zenohd, and a ROS 2 node on it with the liveliness tokens, keys and attachments
 rmw_zenoh uses (docs/ros2.md), every type and hash from rosbags' own ROS 2 Jazzy type store."""
 import json
+import math
 import struct
 import time
 
+import numpy as np
 import zenoh
 from rosbags.typesys import Stores, get_typestore
 
@@ -55,6 +57,27 @@ class Node:
         n = self.seqs.get(id(pub), 0) + 1
         self.seqs[id(pub)] = n
         pub.put(payload, attachment=struct.pack("<qqB", n, time.time_ns(), 16) + GID)
+
+
+def odometry(sec, nanosec, frame, pose, twist):
+    """nav_msgs/msg/Odometry stamped (sec, nanosec) in `frame`: the planar pose (x, y, yaw) and
+    twist (v forward, w counter-clockwise), zero covariances, as CDR bytes."""
+    x, y, th = pose
+    h = math.sin(th / 2.0), math.cos(th / 2.0)
+    M = T
+    msg = M[ODOM](
+        header=M["std_msgs/msg/Header"](stamp=M["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id=frame),
+        child_frame_id="base_link",
+        pose=M["geometry_msgs/msg/PoseWithCovariance"](
+            pose=M["geometry_msgs/msg/Pose"](
+                position=M["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
+                orientation=M["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=h[0], w=h[1])),
+            covariance=np.zeros(36, dtype=np.float64)),
+        twist=M["geometry_msgs/msg/TwistWithCovariance"](
+            twist=M[TWIST](linear=M["geometry_msgs/msg/Vector3"](x=twist[0], y=0.0, z=0.0),
+                           angular=M["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=twist[1])),
+            covariance=np.zeros(36, dtype=np.float64)))
+    return bytes(store.serialize_cdr(msg, ODOM))
 
 
 def hash_ok(key, ty):

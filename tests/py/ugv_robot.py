@@ -18,8 +18,6 @@ import sys
 import threading
 import time
 
-import numpy as np
-
 import rmw_node
 
 port, domain = sys.argv[1], sys.argv[2]
@@ -47,21 +45,7 @@ def check_key(k, ty):
 
 
 def odometry(sec, nanosec):
-    h = math.sin(th / 2.0), math.cos(th / 2.0)
-    M = T
-    msg = M[ODOM](
-        header=M["std_msgs/msg/Header"](stamp=M["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id="map"),
-        child_frame_id="base_link",
-        pose=M["geometry_msgs/msg/PoseWithCovariance"](
-            pose=M["geometry_msgs/msg/Pose"](
-                position=M["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
-                orientation=M["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=h[0], w=h[1])),
-            covariance=np.zeros(36, dtype=np.float64)),
-        twist=M["geometry_msgs/msg/TwistWithCovariance"](
-            twist=M[TWIST](linear=M["geometry_msgs/msg/Vector3"](x=state["v"], y=0.0, z=0.0),
-                           angular=M["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=state["w"])),
-            covariance=np.zeros(36, dtype=np.float64)))
-    return bytes(store.serialize_cdr(msg, ODOM))
+    return rmw_node.odometry(sec, nanosec, "map", (x, y, th), (state["v"], state["w"]))
 
 
 def publish(payload):
