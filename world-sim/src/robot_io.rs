@@ -37,6 +37,8 @@ pub(crate) struct RobotIo {
     said: [bool; 3],
     /// The odometry frame taken besides `map` (`--odom-frame`).
     odom_frame: String,
+    /// Wall clock: the least a tick's odometry is awaited (the shell's silence floor).
+    floor: Duration,
 }
 
 /// What one wait for a tick's pose may do: its time, when it gives up, and on tether's clock
@@ -48,10 +50,11 @@ struct Wait {
 }
 
 impl RobotIo {
-    pub(crate) fn new(odom_frame: &str) -> Self {
+    pub(crate) fn new(odom_frame: &str, floor: Duration) -> Self {
         Self {
             said: [false; 3],
             odom_frame: odom_frame.to_string(),
+            floor,
         }
     }
 
@@ -116,7 +119,7 @@ impl RobotIo {
             }
             r.clock(t).await;
         }
-        let wall = Duration::from_secs_f64(bound / clock.rate()).max(crate::shell::SILENCE_FLOOR);
+        let wall = Duration::from_secs_f64(bound / clock.rate()).max(self.floor);
         let wait = Wait {
             t,
             give_up: Instant::now() + wall,

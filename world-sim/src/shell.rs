@@ -472,7 +472,7 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     let realtime = args.net.mode == Mode::Realtime;
     let feed = tee.ros2.as_ref().and_then(|r| r.clock_feed());
     let mut pace = MissionClock::new(args.ros2.clock, args.rtf, realtime, feed);
-    let mut robot = crate::robot_io::RobotIo::new(&args.ros2.odom_frame);
+    let mut robot = crate::robot_io::RobotIo::new(&args.ros2.odom_frame, SILENCE_FLOOR);
     if args.ros2.external_ugv() || pace.kind() != protocol::ros2_bus::ClockKind::Tether {
         driver.announce();
         if let Err(code) = io.flush(&mut driver).await {
