@@ -144,15 +144,23 @@ pub async fn wait_for_tokens(
     bus: &Bus,
 ) -> Result<(), ShellError> {
     let deadline = Instant::now() + timeout;
+    // A token of a role nobody has claimed is only remembered: `next` returns no change for it,
+    // so the tokens seen are looked at again every few milliseconds, not only on a change.
     while !need.iter().all(|&r| peers.seen(r)) {
         let left = deadline.saturating_duration_since(Instant::now());
-        if !matches!(tokio::time::timeout(left, peers.next()).await, Ok(Some(_))) {
+        if left.is_zero() {
             let missing: Vec<Role> = need.iter().copied().filter(|&r| !peers.seen(r)).collect();
             return Err(join_timeout(
                 bus,
                 timeout,
                 &process_names(&missing),
                 missing.len() > 1,
+            ));
+        }
+        let look = left.min(Duration::from_millis(20));
+        if let Ok(None) = tokio::time::timeout(look, peers.next()).await {
+            return Err(ShellError::Join(
+                "the bus closed while waiting for peers".into(),
             ));
         }
     }

@@ -228,3 +228,36 @@ fn bench_online_prints_every_figure() {
     assert!(engine.iter().all(|r| r.len() >= 5 && numbers(r)), "{text}");
     assert!(decisions.iter().all(|r| r.len() >= 6), "{text}");
 }
+
+/// `tether bench transport` prints every figure it promises: the round trip's p50 and p99 and
+/// the bound they give, the lockstep run's ticks/s and its ratio to the bound, and the peak RSS
+/// of all four processes (values are the machine's; only that each is a number is checked).
+/// Its ping side once waited 20 s for a pong token it had already seen.
+#[test]
+fn bench_transport_prints_every_figure() {
+    let _serial = tests::serial();
+    let o = tether!(&["bench", "transport", "--pings", "300"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    let number_after = |key: &str| -> f64 {
+        let rest = text
+            .split(key)
+            .nth(1)
+            .unwrap_or_else(|| panic!("no {key:?} in {text}"));
+        let word = rest.split_whitespace().next().unwrap_or("");
+        word.trim_end_matches(|c: char| !c.is_ascii_digit())
+            .parse()
+            .unwrap_or_else(|_| panic!("{key:?} is not followed by a number in {text}"))
+    };
+    for key in ["p50", "p99", "bound", "ticks in", "bound:"] {
+        assert!(number_after(key) > 0.0, "{key} in {text}");
+    }
+    assert!(text.contains("ticks/s"), "{text}");
+    for role in ["world-sim", "ugv-agent", "uav-agent", "pong"] {
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with(role))
+            .unwrap_or_else(|| panic!("no peak RSS of {role} in {text}"));
+        assert!(line.ends_with("MB"), "{line}");
+    }
+}
