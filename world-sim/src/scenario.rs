@@ -398,30 +398,7 @@ impl Scenario {
             Some(r) => cx.positive("uav.rendezvous_radius", r)?,
             None => DEFAULT_RENDEZVOUS_RADIUS,
         };
-        let g = &raw.ugv;
-        let ugv = UgvParams {
-            speed: cx.positive("ugv.speed", &g.speed)?,
-            turn_rate: cx.positive("ugv.turn_rate", &g.turn_rate)?,
-            heading: match &g.heading {
-                Some(h) => cx.finite("ugv.heading", h)?,
-                None => 0.0,
-            },
-            accel: g
-                .accel
-                .as_ref()
-                .map(|a| cx.positive("ugv.accel", a))
-                .transpose()?,
-            pose_noise: g
-                .pose_noise
-                .as_ref()
-                .map(|n| cx.non_negative("ugv.pose_noise", n))
-                .transpose()?,
-            lag: g
-                .lag
-                .as_ref()
-                .map(|l| cx.non_negative("ugv.lag", l))
-                .transpose()?,
-        };
+        let ugv = read_ugv(&cx, &raw.ugv)?;
 
         let seed = seed.or(raw.seed).unwrap_or(DEFAULT_SEED);
         let targets = read_targets(&cx, &raw.targets, area, seed)?;
@@ -511,6 +488,30 @@ impl Scenario {
             ProcessingModel::Fixed { values } => values.clone(),
         }
     }
+}
+
+/// `[ugv]`: the limits, and what a real robot declares of itself (acceleration, pose noise,
+/// response lag), each optional.
+fn read_ugv(cx: &Ctx, g: &RawUgv) -> Result<UgvParams, ScenarioError> {
+    let optional = |field: &str, v: &Option<Spanned<f64>>, positive: bool| {
+        v.as_ref()
+            .map(|x| match positive {
+                true => cx.positive(field, x),
+                false => cx.non_negative(field, x),
+            })
+            .transpose()
+    };
+    Ok(UgvParams {
+        speed: cx.positive("ugv.speed", &g.speed)?,
+        turn_rate: cx.positive("ugv.turn_rate", &g.turn_rate)?,
+        heading: match &g.heading {
+            Some(h) => cx.finite("ugv.heading", h)?,
+            None => 0.0,
+        },
+        accel: optional("ugv.accel", &g.accel, true)?,
+        pose_noise: optional("ugv.pose_noise", &g.pose_noise, false)?,
+        lag: optional("ugv.lag", &g.lag, false)?,
+    })
 }
 
 fn read_comms(cx: &Ctx<'_>, raw: Option<&RawComms>) -> Result<CommsParams, ScenarioError> {

@@ -473,61 +473,32 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     let feed = tee.ros2.as_ref().and_then(|r| r.clock_feed());
     let mut pace = MissionClock::new(args.ros2.clock, args.rtf, realtime, feed);
     let mut robot = crate::robot_io::RobotIo::new(&args.ros2.odom_frame, SILENCE_FLOOR);
-    if args.ros2.external_ugv() || pace.kind() != protocol::ros2_bus::ClockKind::Tether {
-        driver.announce();
-        if let Err(code) = io.flush(&mut driver).await {
-            return code;
-        }
-    }
-    if let Err(code) = start(args, &mut driver, &mut pace, &mut robot, &mut tee).await {
+    if let Err(code) = start(
+        args,
+        &mut io,
+        &mut driver,
+        (&mut pace, &mut robot),
+        &mut tee,
+    )
+    .await
+    {
         return code;
     }
-    if let Err(code) = io.flush(&mut driver).await {
-        return code;
-    }
-    if realtime {
-        // `tether run` times scripted process faults (--kill, --restart) from this line.
-        let rtf = match pace.kind() {
-            protocol::ros2_bus::ClockKind::External => "set by /clock".to_string(),
-            _ => args.rtf.to_string(),
-        };
-        protocol::say!(
-            "{MISSION_STARTED} (rtf {rtf}, clock {})",
-            args.ros2.clock.as_str()
-        );
-    }
-    // Lockstep: a tick that waits this long for a command the world still expects ends the
-    // mission (the same patience as for joining).
-    let stall = Duration::from_secs_f64(args.join_timeout);
-    // The wall clock since the start, stalls included (the pacer's own anchor moves past them).
     let began = Instant::now();
-    let mut last_progress = Instant::now();
-    let mut stopped = None;
-    while !driver.done() {
-        if let Some(cause) = stop.poll() {
-            driver.interrupt(&cause.describe(), &mut tee);
-            tee.publish().await;
-            stopped = Some(cause);
-            break;
-        }
-        let tick = Tick {
-            stall,
-            robot: &mut robot,
-        };
-        if let Err(code) = tick.fly(&mut io, &mut driver, &mut tee, &mut pace).await {
-            return code;
-        }
-        if last_progress.elapsed() >= Duration::from_secs(2) {
-            last_progress = Instant::now();
-            let c = driver.clock();
-            let wall = began.elapsed().as_secs_f64();
-            protocol::say!(
-                "world-sim: t = {:.1} s sim, tick {}, {wall:.1} s wall",
-                c.now(),
-                c.tick
-            );
-        }
-    }
+    let stopped = match fly_ticks(
+        args,
+        &mut io,
+        &mut driver,
+        &mut tee,
+        &mut pace,
+        &mut robot,
+        &mut stop,
+    )
+    .await
+    {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
     // What the last tick had to say (a failsafe's reason) is said before the summary.
     if let Err(code) = io.flush(&mut driver).await {
         return code;
@@ -552,18 +523,63 @@ async fn fly(args: &WorldArgs, scenario: &Scenario, sink: &mut dyn EventSink) ->
     code
 }
 
-/// Starts the mission on its clock: an external clock is awaited first (at most the join
-/// timeout; without one the mission ends failed, logged); another clock than tether's starts
-/// before the robot's first pose is awaited (its stamps need the epoch), tether's after it.
-async fn start(
+/// The ticks until the mission ends or the process is told to stop (the cause, if it was),
+/// with a progress line every 2 s of wall time.
+async fn fly_ticks(
     args: &WorldArgs,
+    io: &mut WorldIo,
     driver: &mut WorldDriver,
+    tee: &mut TelemetrySink<'_>,
     pace: &mut MissionClock,
     robot: &mut crate::robot_io::RobotIo,
+    stop: &mut protocol::stop::StopWatch,
+) -> Result<Option<protocol::stop::StopCause>, u8> {
+    // Lockstep: a tick that waits this long for a command the world still expects ends the
+    // mission (the same patience as for joining).
+    let stall = Duration::from_secs_f64(args.join_timeout);
+    // The wall clock since the start, stalls included (the pacer's own anchor moves past them).
+    let began = Instant::now();
+    let mut last_progress = Instant::now();
+    while !driver.done() {
+        if let Some(cause) = stop.poll() {
+            driver.interrupt(&cause.describe(), tee);
+            tee.publish().await;
+            return Ok(Some(cause));
+        }
+        let tick = Tick { stall, robot };
+        tick.fly(io, driver, tee, pace).await?;
+        if last_progress.elapsed() >= Duration::from_secs(2) {
+            last_progress = Instant::now();
+            let c = driver.clock();
+            let wall = began.elapsed().as_secs_f64();
+            protocol::say!(
+                "world-sim: t = {:.1} s sim, tick {}, {wall:.1} s wall",
+                c.now(),
+                c.tick
+            );
+        }
+    }
+    Ok(None)
+}
+
+/// Starts the mission on its clock and says so. When the start waits on something (an
+/// external clock, a robot's first pose) the agents get the spec first. An external clock is
+/// awaited first (at most the join timeout; without one the mission ends failed, logged);
+/// another clock than tether's starts before the robot's first pose is awaited (its stamps need
+/// the epoch), tether's after it.
+async fn start(
+    args: &WorldArgs,
+    io: &mut WorldIo,
+    driver: &mut WorldDriver,
+    (pace, robot): (&mut MissionClock, &mut crate::robot_io::RobotIo),
     tee: &mut TelemetrySink<'_>,
 ) -> Result<(), u8> {
     use protocol::ros2_bus::ClockKind;
     let kind = pace.kind();
+    if args.ros2.external_ugv() || kind != ClockKind::Tether {
+        driver.announce();
+        io.flush(driver).await?;
+    }
     if kind == ClockKind::External {
         protocol::say!(
             "world-sim: waiting for /clock from the ROS 2 graph (--clock external), at most {} s (--join-timeout)",
@@ -578,7 +594,7 @@ async fn start(
                 args.join_timeout
             );
             driver.start_failed(&reason, tee);
-            return Ok(());
+            return io.flush(driver).await;
         }
     }
     if kind != ClockKind::Tether {
@@ -592,6 +608,15 @@ async fn start(
     driver.start(tee);
     if kind == ClockKind::Tether {
         pace.start();
+    }
+    io.flush(driver).await?;
+    if args.net.mode == Mode::Realtime {
+        // `tether run` times scripted process faults (--kill, --restart) from this line.
+        let rtf = match kind {
+            ClockKind::External => "set by /clock".to_string(),
+            _ => args.rtf.to_string(),
+        };
+        protocol::say!("{MISSION_STARTED} (rtf {rtf}, clock {})", kind.as_str());
     }
     Ok(())
 }
