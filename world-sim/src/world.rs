@@ -88,12 +88,11 @@ pub struct World {
     faults: FaultProfile,
     /// `--ugv external`: the UGV's poses are a robot's odometry, handed in tick by tick.
     external_ugv: bool,
-    /// The external UGV's pose at t_(n+1), with its report, for the tick being stepped.
-    ugv_next: Option<(Pose, Option<UgvFault>)>,
+    /// The external UGV's pose at t_(n+1), its speed by its odometry (m/s) and its report,
+    /// for the tick being stepped.
+    ugv_next: Option<(Pose, f64, Option<UgvFault>)>,
     /// The refuel site the UAV last published.
     site: Option<Point2<f64>>,
-    /// m/s: the external UGV's speed, by its odometry, at the pose handed in.
-    ugv_next_speed: f64,
 }
 
 impl World {
@@ -132,7 +131,6 @@ impl World {
             external_ugv: false,
             ugv_next: None,
             site: None,
-            ugv_next_speed: 0.0,
         }
     }
 
@@ -150,8 +148,7 @@ impl World {
     /// The external UGV's pose at the end of the tick about to be stepped, and a breach to
     /// log then (`too_fast`).
     pub fn next_ugv_pose(&mut self, pose: Pose, speed: f64, report: Option<UgvFault>) {
-        self.ugv_next = Some((pose, report));
-        self.ugv_next_speed = speed;
+        self.ugv_next = Some((pose, speed, report));
     }
 
     /// Why an external UGV can no longer make its rendezvous, if it cannot: from the pose handed
@@ -161,8 +158,7 @@ impl World {
     /// breaks (moving at the speed handed in with the pose); `behind` (m and rad short of what
     /// its commands asked) names the lag.
     pub fn ugv_lag(&self, behind: (f64, f64), pending: Option<Point2<f64>>) -> Option<String> {
-        let speed = self.ugv_next_speed;
-        let (pose, _) = self.ugv_next.as_ref()?;
+        let &(pose, speed, _) = self.ugv_next.as_ref()?;
         let site = pending.or(self.site)?;
         let p = &self.params;
         if self.uav.landed || (pose.position - site).norm() <= p.rendezvous_radius {
@@ -170,7 +166,7 @@ impl World {
         }
         let burn = p.uav.burn_rate();
         let endurance = (self.uav.fuel - burn * self.clock.dt - p.uav.reserve) / burn;
-        let need = planner_core::ugv_time_moving(&p.ugv, *pose, (speed, self.clock.dt), site);
+        let need = planner_core::ugv_time_moving(&p.ugv, pose, (speed, self.clock.dt), site);
         (need > endurance).then(|| {
             format!(
                 "at t = {:.3} s the UGV at ({:.2}, {:.2}) needs {need:.2} s to the site ({:.2}, {:.2}) and the UAV's fuel lasts {endurance:.2} s: the robot is {:.2} m and {:.2} rad behind what its commands asked",
@@ -542,12 +538,12 @@ impl World {
     /// An external UGV's pose at t_(n+1) is its odometry; a breach it was judged guilty of is
     /// logged then. Without one handed in, it stands where it was.
     fn move_external_ugv(&mut self, sink: &mut dyn EventSink) {
-        let Some((pose, report)) = self.ugv_next.take() else {
+        let Some((pose, speed, report)) = self.ugv_next.take() else {
             return;
         };
         self.counters.ugv_distance += (pose.position - self.ugv.pose.position).norm();
         self.ugv.pose = pose;
-        self.ugv.speed = self.ugv_next_speed;
+        self.ugv.speed = speed;
         if let Some(f) = report {
             sink.emit(
                 self.clock.at(self.clock.tick + 1),

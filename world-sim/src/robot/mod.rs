@@ -238,19 +238,18 @@ impl ExternalUgv {
             self.turned_rad += turn * std::mem::take(&mut self.asked_rad).signum();
         }
         let (reach, turn) = self.limits_for(first, still, prev_motion);
-        let at = t;
         if moved <= reach + LIMIT_TOL && turned <= turn + LIMIT_TOL {
             self.in_episode = false;
             return Judged::Pose(pose);
         }
         let what = if first {
             format!(
-                "at t = {at:.3} s the external UGV is {moved:.3} m and {turned:.3} rad from the scenario's start (limits {reach:.3} m, {turn:.3} rad)"
+                "at t = {t:.3} s the external UGV is {moved:.3} m and {turned:.3} rad from the scenario's start (limits {reach:.3} m, {turn:.3} rad)"
             )
         } else {
             format!(
-                "from t = {:.3} s to {at:.3} s the external UGV moved {moved:.4} m and turned {turned:.4} rad (limits {reach:.4} m, {turn:.4} rad{})",
-                at - self.dt,
+                "from t = {:.3} s to {t:.3} s the external UGV moved {moved:.4} m and turned {turned:.4} rad (limits {reach:.4} m, {turn:.4} rad{})",
+                t - self.dt,
                 if still { ": the UAV sat on it" } else { "" }
             )
         };
